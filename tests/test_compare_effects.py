@@ -5,11 +5,13 @@ import textwrap
 import numpy as np
 import pytest
 
+from cwa.compare.dynamic import dynamic_effects, is_dynamic
 from cwa.compare.effects import (
     IntervalConditions,
     SimulatedPass,
     area_to_thickness_loss_mm,
     builtin_effects,
+    check_dynamic_runs,
     check_needs,
     effect_catalogue,
     load_effect_file,
@@ -17,6 +19,8 @@ from cwa.compare.effects import (
     signature_matrix,
 )
 from cwa.errors import InputError
+from cwa.sim.model import RunSettings
+from cwa.wear.evolution import SpeedDistribution
 from cwa.wear.per_pass import bin_edges_m, wear_per_pass
 from cwa.wire import segment_area_mm2, wire_type
 
@@ -132,6 +136,84 @@ def test_a_user_effect_file_is_loaded_and_used(tmp_path):
     assert np.all(loss[force > 100.0] > 0.0) and np.any(np.abs(x[force > 100.0] - 10.0) < 1.0)
 
 
+USER_DYNAMIC_EFFECT = """
+import dataclasses
+from dataclasses import dataclass
+
+from cwa.compare.effects import EffectParameter
+
+
+@dataclass(frozen=True)
+class SlowTraffic:
+    speed_factor: float = 0.9
+    name: str = "slow_traffic"
+    physics: str = "trains run slower than the timetable speed"
+    signature: str = "the force pattern of a lower speed"
+    without: str = "all traffic at the timetable speed"
+    parameters: tuple = (EffectParameter("s_slow_traffic", "-", True, "share"),)
+    needs: tuple = ("passes",)
+
+    def runs(self, settings, speeds):
+        return tuple(
+            (dataclasses.replace(settings, speed_kmh=self.speed_factor * v), w)
+            for v, w in zip(speeds.speeds_kmh, speeds.weights, strict=True)
+        )
+
+
+EFFECT = SlowTraffic()
+"""
+
+
+def test_a_user_dynamic_effect_file_is_loaded_and_its_runs_pass_the_check(tmp_path):
+    path = tmp_path / "slow_traffic.py"
+    path.write_text(USER_DYNAMIC_EFFECT)
+    (effect,) = load_effect_file(path)
+    assert effect.name == "slow_traffic" and is_dynamic(effect)
+    assert select_effects(["slow_traffic"], effect_catalogue([effect])) == (effect,)
+    speeds = SpeedDistribution((150.0, 200.0), (0.25, 0.75))
+    runs = check_dynamic_runs(effect.name, effect.runs(RunSettings(200.0), speeds))
+    assert [s.speed_kmh for s, _ in runs] == pytest.approx([135.0, 180.0])
+    assert [w for _, w in runs] == [0.25, 0.75]
+    assert all(s.output_spacing_m == RunSettings(200.0).output_spacing_m for s, _ in runs)
+
+
+def test_builtin_dynamic_effects_return_runs_that_pass_the_check():
+    settings = RunSettings(120.0)
+    speeds = SpeedDistribution((120.0,), (1.0,))
+    for name, effect in dynamic_effects().items():
+        runs = effect.runs(settings, speeds)
+        assert check_dynamic_runs(name, runs) == tuple(runs)
+
+
+@pytest.mark.parametrize(
+    "runs, message",
+    [
+        ((), "non-empty tuple"),
+        ([RunSettings(100.0), 1.0], "run 0 is not a .RunSettings, share. pair"),
+        (((RunSettings(100.0), 0.5), (RunSettings(110.0), 0.4)), "sum to 0.9, not 1"),
+        (((RunSettings(100.0), 0.5), (RunSettings(110.0), 0.5 + 2e-6)), "sum to 1.000002, not 1"),
+        ((({"speed_kmh": 100.0}, 1.0),), "run 0 has dict where cwa.sim.model.RunSettings"),
+        (((100.0, 1.0),), "run 0 has float where"),
+        (((RunSettings(100.0), "1"),), "share '1'"),
+        (((RunSettings(100.0), True),), "share True"),
+        (((RunSettings(100.0), 1.5), (RunSettings(110.0), -0.5)), "run 1 has share -0.5"),
+        (((RunSettings(100.0), float("nan")),), "share nan"),
+    ],
+)
+def test_check_dynamic_runs_rejects_what_the_comparison_cannot_simulate(runs, message):
+    with pytest.raises(InputError, match=f"^effect 'mine': .*{message}") as caught:
+        check_dynamic_runs("mine", runs)
+    assert "\n" not in str(caught.value)
+
+
+def test_check_dynamic_runs_renormalises_shares_within_the_tolerance():
+    runs = [(RunSettings(100.0), 0.5), (RunSettings(110.0), 0.5 + 5e-7)]
+    checked = check_dynamic_runs("mine", runs)
+    assert isinstance(checked, tuple) and [s for s, _ in checked] == [s for s, _ in runs]
+    assert sum(w for _, w in checked) == pytest.approx(1.0, abs=1e-12)
+    assert checked[0][1] < checked[1][1]
+
+
 @pytest.mark.parametrize(
     "source, message",
     [
@@ -149,9 +231,16 @@ def test_a_user_effect_file_is_loaded_and_used(tmp_path):
             "already in the catalogue",
         ),
         (
+            USER_DYNAMIC_EFFECT.replace(
+                "def runs(self, settings, speeds):", "def runs(self, settings):"
+            ),
+            "runs but it must take exactly two arguments",
+        ),
+        (
             "class E:\n    name = 'e'\n    physics = signature = without = 'x'\n"
-            "    parameters = ()\n    needs = ()\nEFFECT = E()\n",
-            "needs a method loss_mm",
+            "    parameters = ()\n    needs = ()\n"
+            "    def loss_mm(self, interval, extra):\n        return 0.0\nEFFECT = E()\n",
+            "loss_mm but it must take exactly one argument",
         ),
         (
             USER_EFFECT.replace('EffectParameter("c_polishing", "-", True, "scale"),', '"c",'),
@@ -165,6 +254,20 @@ def test_bad_effect_files_raise_input_errors(tmp_path, source, message):
     with pytest.raises(InputError, match=message) as caught:
         effect_catalogue(load_effect_file(path))
     assert "\n" not in str(caught.value)
+
+
+def test_an_effect_with_neither_method_names_the_file_and_both_interfaces(tmp_path):
+    path = tmp_path / "no_method.py"
+    path.write_text(
+        "class E:\n    name = 'e'\n    physics = signature = without = 'x'\n"
+        "    parameters = ()\n    needs = ()\nEFFECT = E()\n"
+    )
+    with pytest.raises(InputError) as caught:
+        load_effect_file(path)
+    message = str(caught.value)
+    assert message.startswith(f"effect file {path}: effect 'e' needs a method")
+    assert "loss_mm(interval)" in message and "runs(settings, speeds)" in message
+    assert "\n" not in message
 
 
 def test_a_missing_effect_file_is_an_input_error(tmp_path):

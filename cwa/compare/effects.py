@@ -12,8 +12,10 @@ leaves in the wear, what the model does without it, which parameters it adds (an
 whether they are fitted) and which inputs it needs. The built-in effects are the
 additive wear terms of seed eq. 2 (:mod:`cwa.wear.terms`); a user writes a new effect
 in a Python file of their own (:func:`load_effect_file`), either as a
-:class:`WearTermEffect` around any wear term or as any object with the attributes and
-the method of :class:`Effect`.
+:class:`WearTermEffect` around any wear term, as any object with the attributes and
+the method of :class:`Effect`, or as a dynamic effect that changes the simulated
+traffic instead (``runs(settings, speeds)`` in place of ``loss_mm``,
+:class:`cwa.compare.dynamic.DynamicEffect`).
 
 From worn area to thickness loss: a term's worn area over the interval, ΔA = passes ×
 area per pass, is turned into thickness through the circular segment of the round wire
@@ -27,6 +29,8 @@ from __future__ import annotations
 
 import importlib.util
 import inspect
+import math
+import numbers
 import sys
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
@@ -36,6 +40,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from cwa.errors import InputError
+from cwa.sim.model import RunSettings
 from cwa.wear.per_pass import MM2_PER_NWR_PASS, PassWear
 from cwa.wear.terms import (
     ArcingWear,
@@ -402,14 +407,42 @@ def signature_matrix(
 _TEXT_FIELDS = ("name", "physics", "signature", "without")
 
 
+def _n_parameters(method: object) -> int | None:
+    """Number of parameters of a callable, None if it is not one or has no signature."""
+    if not callable(method):
+        return None
+    try:
+        return len(inspect.signature(method).parameters)
+    except (TypeError, ValueError):  # some C callables have no inspectable signature
+        return None
+
+
 def check_effect(effect: object, origin: str = "effect") -> Effect:
-    """Check that an object follows the :class:`Effect` interface.
+    """Check that an object follows the :class:`Effect` or the dynamic-effect interface.
+
+    A wear-term effect has a method ``loss_mm(interval)``; a dynamic effect
+    (:class:`cwa.compare.dynamic.DynamicEffect`) has ``runs(settings, speeds)`` instead.
+    An object with both is a wear-term effect, as :func:`cwa.compare.dynamic.is_dynamic`
+    decides. Only the number of arguments of ``runs`` is checked here: calling it needs
+    the case, so its result is checked where it is called (:func:`check_dynamic_runs`).
+
+    Parameters
+    ----------
+    effect : object
+    origin : str
+        Where the effect comes from, first in every message (e.g. the effect file).
+
+    Returns
+    -------
+    Effect or DynamicEffect
+        ``effect`` itself.
 
     Raises
     ------
     InputError
         A missing or empty text field, a name that is not an identifier, parameters
-        that are not :class:`EffectParameter`, unknown needs or no ``loss_mm`` method.
+        that are not :class:`EffectParameter`, unknown needs, or neither a one-argument
+        ``loss_mm`` nor a two-argument ``runs`` method.
     """
     for field_name in _TEXT_FIELDS:
         value = getattr(effect, field_name, None)
@@ -432,22 +465,94 @@ def check_effect(effect: object, origin: str = "effect") -> Effect:
         raise InputError(
             f"{origin}: effect {effect.name!r} must give needs as a tuple of {KNOWN_NEEDS}"
         )
-    method = getattr(effect, "loss_mm", None)
-    if not callable(method) or len(inspect.signature(method).parameters) != 1:
+    # dynamic.py imports this module, so the dynamic interface is checked by duck typing
+    if callable(getattr(effect, "loss_mm", None)):
+        if _n_parameters(effect.loss_mm) != 1:
+            raise InputError(
+                f"{origin}: effect {effect.name!r} has loss_mm but it must take exactly one "
+                "argument: loss_mm(interval)"
+            )
+    elif callable(getattr(effect, "runs", None)):
+        if _n_parameters(effect.runs) != 2:
+            raise InputError(
+                f"{origin}: effect {effect.name!r} has runs but it must take exactly two "
+                "arguments: runs(settings, speeds)"
+            )
+    else:
         raise InputError(
             f"{origin}: effect {effect.name!r} needs a method loss_mm(interval) returning "
-            "the thickness loss per bin [mm]"
+            "the thickness loss per bin [mm] (a wear-term effect) or runs(settings, speeds) "
+            "returning (RunSettings, share) pairs (a dynamic effect)"
         )
     return effect
+
+
+def check_dynamic_runs(name: str, runs: object) -> tuple[tuple[RunSettings, float], ...]:
+    """Check what a dynamic effect's ``runs(settings, speeds)`` returned.
+
+    Parameters
+    ----------
+    name : str
+        The effect's name, first in every message.
+    runs : object
+        The returned value: a non-empty tuple or list of (RunSettings, share) pairs,
+        shares [decimal] finite, >= 0 and summing to 1 within 1e-6.
+
+    Returns
+    -------
+    tuple of (RunSettings, float)
+        The pairs, shares divided by their sum: a user's shares summing to 1 within
+        1e-6 then meet :class:`IntervalConditions`' tighter 1e-9.
+
+    Raises
+    ------
+    InputError
+        Naming the effect and the first thing wrong.
+    """
+    if not isinstance(runs, tuple | list) or not runs:
+        raise InputError(
+            f"effect {name!r}: runs(settings, speeds) must return a non-empty tuple of "
+            f"(RunSettings, share) pairs, got {type(runs).__name__}"
+        )
+    pairs = []
+    for i, pair in enumerate(runs):
+        if not isinstance(pair, tuple | list) or len(pair) != 2:
+            raise InputError(f"effect {name!r}: run {i} is not a (RunSettings, share) pair")
+        settings, share = pair
+        if not isinstance(settings, RunSettings):
+            raise InputError(
+                f"effect {name!r}: run {i} has {type(settings).__name__} where "
+                "cwa.sim.model.RunSettings is needed"
+            )
+        # bool is an int to Python but a share of True is a bug in the user's code
+        if (
+            not isinstance(share, numbers.Real)
+            or isinstance(share, bool)
+            or not math.isfinite(share)
+            or share < 0
+        ):
+            raise InputError(
+                f"effect {name!r}: run {i} has share {share!r}; it must be a number >= 0"
+            )
+        pairs.append((settings, float(share)))
+    total = math.fsum(share for _, share in pairs)
+    if abs(total - 1.0) > 1e-6:
+        raise InputError(f"effect {name!r}: the shares of its runs sum to {total:.9g}, not 1")
+    return tuple((settings, share / total) for settings, share in pairs)
 
 
 def load_effect_file(path: str | Path) -> tuple[Effect, ...]:
     """Load the effects defined in a user's Python file.
 
     The file defines ``EFFECT`` (one effect) or ``EFFECTS`` (a sequence of effects),
-    each following :class:`Effect`; the easiest is a :class:`WearTermEffect` around a
-    wear term of one's own (a frozen dataclass with a ``name`` and
-    ``__call__(contact: ContactConditions) -> NWR [mm³/km]``).
+    each following :class:`Effect` or :class:`cwa.compare.dynamic.DynamicEffect`
+    (:func:`check_effect`). The easiest wear-term effect is a :class:`WearTermEffect`
+    around a wear term of one's own (a frozen dataclass with a ``name`` and
+    ``__call__(contact: ContactConditions) -> NWR [mm³/km]``); a dynamic effect is a
+    frozen dataclass with the text attributes, ``parameters``, ``needs`` and
+    ``runs(settings: RunSettings, speeds: SpeedDistribution)`` returning the variant's
+    (RunSettings, share) pairs, checked when the comparison calls it
+    (:func:`check_dynamic_runs`).
 
     Raises
     ------
