@@ -121,6 +121,15 @@ def build_mesh(
     )
 
 
+def point_mass_nodes(catenary: Catenary, mesh: Mesh) -> tuple[np.ndarray, np.ndarray]:
+    """Contact-wire node of every point mass (the nearest) and the masses [kg]."""
+    if not catenary.cw_point_masses:
+        return np.zeros(0, dtype=np.int64), np.zeros(0)
+    x, m = np.asarray(catenary.cw_point_masses, dtype=float).T
+    nodes = np.abs(mesh.node_x_m[None, :] - x[:, None]).argmin(axis=1)
+    return nodes.astype(np.int64), m
+
+
 def beam_element_matrices(length_m: np.ndarray, tension_n: float, ei_nm2: float) -> np.ndarray:
     """Stiffness matrices of tensioned Hermite beam elements, DOFs (w₁, θ₁, w₂, θ₂).
 
@@ -260,6 +269,8 @@ def assemble(catenary: Catenary, mesh: Mesh, dropper_length_m: np.ndarray) -> Ma
     half_dropper = catenary.dropper_mass_kg_per_m * dropper_length_m / 2
     np.add.at(mass, cw, catenary.cw_clamp_mass_kg + half_dropper)
     np.add.at(mass, mw, catenary.mw_clamp_mass_kg + half_dropper)
+    nodes, point_kg = point_mass_nodes(catenary, mesh)
+    np.add.at(mass, mesh.cw_dofs[nodes, 0], point_kg)
 
     inner = mesh.support_nodes[1:-1]
     cw_inner = mesh.cw_dofs[inner, 0]

@@ -41,6 +41,32 @@ def _non_negative(name: str, value: float) -> None:
         raise InputError(f"{name} must be a non-negative number, got {value!r}")
 
 
+def point_masses(pairs, length_m: float) -> tuple[tuple[float, float], ...]:
+    """Check and normalise (position [m], mass [kg]) pairs of masses on the contact wire.
+
+    Raises
+    ------
+    InputError
+        A pair that is not two numbers, a position outside the inner line (0, length),
+        or a mass that is not positive.
+    """
+    out = []
+    for pair in pairs:
+        try:
+            x, m = (float(v) for v in pair)
+        except (TypeError, ValueError):
+            raise InputError(
+                f"a contact-wire point mass must be (position_m, mass_kg), got {pair!r}"
+            ) from None
+        if not (math.isfinite(x) and 0.0 < x < length_m):
+            raise InputError(
+                f"a contact-wire point mass must lie inside the line (0, {length_m:g}) m, got {x!r}"
+            )
+        _positive("contact-wire point mass_kg", m)
+        out.append((x, m))
+    return tuple(out)
+
+
 @dataclass(frozen=True)
 class Catenary:
     """A simple catenary: one contact wire (CW) hung from one messenger wire (MW).
@@ -76,6 +102,10 @@ class Catenary:
     contact_wires : real contact wires the modelled CW stands for (2 for a twin-wire
         line modelled as one equivalent wire, REFERENCE.md §2); force and current are
         shared equally between them for the wear.
+    cw_point_masses : concentrated masses on the contact wire (a section insulator, a
+        splice, a heavy clamp) as (position along the line [m], mass [kg]) pairs; each
+        sits at the nearest contact-wire node, adds its inertia and its weight (carried
+        by the droppers in shape finding, as clamp masses are).
     sources : parameter name -> :class:`Sourced` (provenance of the preset values).
     """
 
@@ -104,6 +134,7 @@ class Catenary:
     nominal_thickness_mm: float = 12.0
     wire_type: str = "AC-100"
     contact_wires: int = 1
+    cw_point_masses: tuple[tuple[float, float], ...] = ()
     name: str = "custom"
     sources: dict = field(default_factory=dict, compare=False, hash=False, repr=False)
 
@@ -150,6 +181,9 @@ class Catenary:
                 "catenary dropper_positions_m must be increasing and strictly inside the span "
                 f"(0, {self.span_m}) m, got {list(d)}"
             )
+        object.__setattr__(
+            self, "cw_point_masses", point_masses(self.cw_point_masses, self.length_m)
+        )
         first, last = self.analysed_spans
         if not (1 <= first <= last <= self.n_spans):
             raise InputError(
@@ -257,6 +291,10 @@ class RunSettings:
     trailing_distance_m : distance of the second pantograph behind the first [m].
     reverse : traffic toward decreasing position (the line must be mirror-symmetric
         within each span; it is then run forward on the mirrored offsets).
+    added_cw_masses : point masses added to the catenary's own for this run, as
+        (position along the line [m], mass [kg]) pairs. Structural, but carried by the
+        run so that a comparison (the ``concentrated_mass`` effect) or a synthetic truth
+        can try a mass as one more variant of the traffic.
     """
 
     speed_kmh: float
@@ -269,6 +307,7 @@ class RunSettings:
     n_pantographs: int = 1
     trailing_distance_m: float = 200.0
     reverse: bool = False
+    added_cw_masses: tuple[tuple[float, float], ...] = ()
 
     def __post_init__(self) -> None:
         _positive("speed_kmh", self.speed_kmh)
@@ -289,6 +328,9 @@ class RunSettings:
         if self.n_pantographs not in (1, 2):
             raise InputError(f"n_pantographs must be 1 or 2, got {self.n_pantographs!r}")
         _positive("trailing_distance_m", self.trailing_distance_m)
+        # the line's length is not known here: positions are checked against it when the
+        # masses join the catenary (:func:`cwa.sim.run.simulate`)
+        object.__setattr__(self, "added_cw_masses", point_masses(self.added_cw_masses, math.inf))
 
     @property
     def speed_m_per_s(self) -> float:

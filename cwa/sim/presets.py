@@ -118,6 +118,7 @@ def _en50318() -> Preset:
         nominal_thickness_mm=_s(12.0, "not part of the standard; AC-100 taken", "assumed"),
         wire_type=_s("AC-100", "not part of the standard", "assumed"),
         contact_wires=_s(1, "a single contact wire", "seed"),
+        cw_point_masses=_s((), "no concentrated mass on the contact wire", "assumed"),
         dropper_mass_kg_per_m=_s(0.0, _NOT_EN, "assumed"),
         cw_clamp_mass_kg=_s(0.0, _NOT_EN, "assumed"),
         mw_clamp_mass_kg=_s(0.0, _NOT_EN, "assumed"),
@@ -159,6 +160,7 @@ def _benchmark_catenary(n_spans: int, analysed: tuple[int, int]) -> dict:
         nominal_thickness_mm=_s(14.8, _REF + " §3: 150 mm² wire, AC-150 diameter", "derived"),
         wire_type=_s("AC-150", _REF + " §3: 150 mm² contact wire", "derived"),
         contact_wires=_s(1, "a single contact wire", "seed"),
+        cw_point_masses=_s((), "no concentrated mass on the contact wire", "assumed"),
         **_benchmark_droppers(),
         **{
             k: _s(v.value, "as the EN 50318 inputs", "assumed")
@@ -200,6 +202,7 @@ def _dutch() -> Preset:
         nominal_thickness_mm=_s(12.0, _REF + " §1: 100 mm² wire, 12 mm new", "seed"),
         wire_type=_s("AC-100", _REF + " §1", "seed"),
         contact_wires=_s(1, _REF + " §2: one contact wire, as the seed modelled it", "seed"),
+        cw_point_masses=_s((), "no concentrated mass on the contact wire", "assumed"),
     )
     pan = dict(
         **_benchmark_pantograph_params(),
@@ -243,6 +246,7 @@ def _c440() -> Preset:
         nominal_thickness_mm=_s(12.0, _C440 + ": 100 mm² wires (AC-100, 12 mm)", "seed"),
         wire_type=_s("AC-100", _C440, "seed"),
         contact_wires=_s(2, _C440 + ": two CWs modelled as one equivalent wire", "seed"),
+        cw_point_masses=_s((), "no concentrated mass on the contact wire", "assumed"),
         **{
             k: _s(v.value, "the 2015 benchmark's value", "assumed")
             for k, v in _benchmark_droppers().items()

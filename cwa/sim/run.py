@@ -10,6 +10,7 @@ columns of K_eff⁻¹ (see :func:`cwa.kernels.catenary.run_newmark`).
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 import time
 from collections import OrderedDict
@@ -373,6 +374,12 @@ def simulate(
     """
     wave_speed_check(catenary, settings.speed_m_per_s)
     offsets = [o for o in (wear_offset, height_irregularity) if o is not None]
+    if settings.added_cw_masses:
+        catenary = dataclasses.replace(
+            catenary,
+            cw_point_masses=catenary.cw_point_masses + settings.added_cw_masses,
+            sources=catenary.sources,
+        )
     if settings.reverse:
         if not catenary.is_mirror_symmetric:
             raise InputError(
@@ -381,6 +388,12 @@ def simulate(
             )
         length = catenary.length_m
         offsets = [ContactOffset(length - o.position_m[::-1], o.offset_mm[::-1]) for o in offsets]
+        if catenary.cw_point_masses:
+            catenary = dataclasses.replace(
+                catenary,
+                cw_point_masses=tuple((length - x, m) for x, m in catenary.cw_point_masses),
+                sources=catenary.sources,
+            )
     compile_s = ensure_compiled()
     return _simulate(catenary, pantograph, settings, offsets, progress, compile_s)
 

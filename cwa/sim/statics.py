@@ -17,7 +17,7 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 from cwa.errors import InputError
-from cwa.sim.assembly import Mesh, wire_stiffness, wire_weight_load
+from cwa.sim.assembly import Mesh, point_mass_nodes, wire_stiffness, wire_weight_load
 from cwa.sim.model import GRAVITY_M_PER_S2, Catenary
 
 
@@ -91,6 +91,8 @@ def find_shape(catenary: Catenary, mesh: Mesh, n_iterations: int = 4) -> StaticS
     k_cw = wire_stiffness(x, catenary.cw_tension_n, catenary.cw_bending_stiffness_nm2)
     load_cw = wire_weight_load(x, catenary.cw_mass_kg_per_m * g)
     load_cw[2 * drop] -= catenary.cw_clamp_mass_kg * g
+    point_nodes, point_kg = point_mass_nodes(catenary, mesh)
+    np.add.at(load_cw, 2 * point_nodes, -point_kg * g)
     held_nodes = np.sort(np.concatenate([sup, drop]))
     u_cw, r_cw = _held_solve(
         k_cw, load_cw, 2 * held_nodes, design_profile_m(catenary, x[held_nodes])

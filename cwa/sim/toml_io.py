@@ -33,6 +33,7 @@ _TUPLE_FIELDS = {
     "masses_kg",
     "stiffness_n_per_m",
     "damping_ns_per_m",
+    "cw_point_masses",
 }
 
 
