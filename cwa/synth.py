@@ -79,7 +79,7 @@ from cwa.compare.effects import (
     select_effects,
 )
 from cwa.errors import InputError
-from cwa.sim.model import Catenary, ContactOffset, Pantograph, RunSettings
+from cwa.sim.model import Catenary, ContactOffset, Pantograph, RunSettings, point_masses
 from cwa.sim.results import SimulationResult
 from cwa.sim.run import simulate
 from cwa.wear.evolution import (
@@ -183,6 +183,10 @@ class TruthSettings:
         Share of the passes running toward decreasing position, in [0, 1].
     arc_k3_factor : float
         Factor on k3 of the arc term in the truth [-].
+    point_masses : tuple of (float, float)
+        Concentrated masses on the contact wire in the truth, as (survey position [m],
+        mass [kg]) pairs (``concentrated_mass``; survey 0 m is the start of the
+        analysed section).
     first_year : int
         Year label of the first campaign.
     """
@@ -196,6 +200,7 @@ class TruthSettings:
     second_pantograph: bool = False
     reverse_share: float = 0.0
     arc_k3_factor: float = ARC_K3_FACTOR
+    point_masses: tuple[tuple[float, float], ...] = ()
     first_year: int = 2021
 
     def __post_init__(self) -> None:
@@ -222,6 +227,8 @@ class TruthSettings:
             raise InputError(f"the reverse share must lie in [0, 1], got {self.reverse_share}")
         if not (math.isfinite(self.arc_k3_factor) and self.arc_k3_factor > 0):
             raise InputError(f"arc_k3_factor must be > 0, got {self.arc_k3_factor}")
+        # positions are checked against the line in :func:`synthesize_survey`
+        object.__setattr__(self, "point_masses", point_masses(self.point_masses, math.inf))
 
 
 @dataclass(frozen=True)
@@ -451,6 +458,20 @@ def synthesize_survey(
             f"{max_shift:g} m does not fit on the {catenary.length_m:g} m line"
         )
 
+    for x_m, _ in truth.point_masses:
+        if not 0.0 <= x_m <= stop_m - start_m:
+            raise InputError(
+                f"a truth point mass at {x_m:g} m lies outside the survey's 0–"
+                f"{stop_m - start_m:g} m"
+            )
+    if truth.point_masses:
+        catenary = dataclasses.replace(
+            catenary,
+            cw_point_masses=catenary.cw_point_masses
+            + tuple((start_m + x_m, m) for x_m, m in truth.point_masses),
+            sources=catenary.sources,
+        )
+
     truth_seq, texture_seq, survey_seq = np.random.SeedSequence(seed).spawn(3)
     rng = np.random.default_rng(truth_seq)
     speeds, reverse_speeds = _speed_mix(rng, truth)
@@ -559,6 +580,9 @@ def synthesize_survey(
         "speed_weights": list(speeds.weights),
         "reverse_speeds_kmh": list(reverse_speeds),
         "reverse_share": truth.reverse_share,
+        "point_masses": [
+            {"position_m": float(x_m), "mass_kg": float(m)} for x_m, m in truth.point_masses
+        ],
         "nominal_current_a": truth.current_a,
         "current_a": current_a,
         "current_factor": current_factor,

@@ -5,7 +5,7 @@ import textwrap
 import numpy as np
 import pytest
 
-from cwa.compare.dynamic import dynamic_effects, is_dynamic
+from cwa.compare.dynamic import dynamic_effects, is_dynamic, is_searched
 from cwa.compare.effects import (
     IntervalConditions,
     SimulatedPass,
@@ -181,7 +181,10 @@ def test_builtin_dynamic_effects_return_runs_that_pass_the_check():
     settings = RunSettings(120.0)
     speeds = SpeedDistribution((120.0,), (1.0,))
     for name, effect in dynamic_effects().items():
-        runs = effect.runs(settings, speeds)
+        if is_searched(effect):
+            runs = effect.variant_runs(settings, 30.0, 5.0)
+        else:
+            runs = effect.runs(settings, speeds)
         assert check_dynamic_runs(name, runs) == tuple(runs)
 
 

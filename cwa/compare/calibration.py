@@ -20,7 +20,9 @@ improvement only if (1) its held-out RMSE is lower than the model's by more than
 bootstrap standard errors of the model's held-out RMSE, and (2) the penalised criterion
 of the training fit improves, BIC by default (AIC on request):
 AIC = n·ln(RSS/n) + 2k, BIC = n·ln(RSS/n) + k·ln n, with n the fitted bins, RSS their
-residual sum of squares [mm²] and k the number of fitted factors.
+residual sum of squares [mm²] and k the number of fitted factors plus the number of
+*searched* parameters (an effect whose signature was chosen from a grid, e.g. the
+position and mass of ``concentrated_mass``, pays for every parameter it searched).
 """
 
 from __future__ import annotations
@@ -256,6 +258,7 @@ def held_out_evaluation(
     block_length_bins: int = DEFAULT_BLOCK_LENGTH_BINS,
     n_bootstrap: int = DEFAULT_N_BOOTSTRAP,
     seed: int = 0,
+    searched_parameters: int = 0,
 ) -> HeldOutResult:
     """Fit on every interval but the last, score on the last.
 
@@ -271,6 +274,8 @@ def held_out_evaluation(
         Noise floor of the held-out interval's loss [mm], carried into the scores.
     block_length_bins, n_bootstrap, seed
         Block bootstrap of the held-out RMSE (:func:`block_bootstrap_rmse_se`).
+    searched_parameters : int
+        Parameters chosen by a search before the fit, added to k in AIC and BIC.
 
     Returns
     -------
@@ -309,8 +314,8 @@ def held_out_evaluation(
         coefficients=model.coefficients_,
         scores=scores,
         rmse_se_mm=se,
-        aic=model.aic_,
-        bic=model.bic_,
+        aic=model.aic_ + 2.0 * searched_parameters,
+        bic=model.bic_ + searched_parameters * float(np.log(model.n_fit_)),
         n_fit=model.n_fit_,
         in_sample=in_sample,
         predicted_mm=predicted,
@@ -409,6 +414,7 @@ def rank_candidates(
     block_length_bins: int = DEFAULT_BLOCK_LENGTH_BINS,
     n_bootstrap: int = DEFAULT_N_BOOTSTRAP,
     seed: int = 0,
+    searched: Mapping[str, int] | None = None,
 ) -> tuple[HeldOutResult, list[Candidate]]:
     """Add every candidate effect to the baseline in turn, refit and rank them.
 
@@ -426,6 +432,8 @@ def rank_candidates(
         ``"bic"`` or ``"aic"`` for the improvement rule.
     noise_floor_mm, block_length_bins, n_bootstrap, seed
         As :func:`held_out_evaluation`.
+    searched : mapping of str to int, optional
+        Searched parameters of an effect (see the module docstring), by effect name.
 
     Returns
     -------
@@ -443,13 +451,21 @@ def rank_candidates(
         n_bootstrap=n_bootstrap,
         seed=seed,
     )
-    base = held_out_evaluation(_stack(signatures, baseline), measured_mm, baseline, **options)
+    searched = dict(searched or {})
+
+    def evaluate(effects):
+        extra = sum(searched.get(n, 0) for n in effects)
+        return held_out_evaluation(
+            _stack(signatures, effects), measured_mm, effects, searched_parameters=extra, **options
+        )
+
+    base = evaluate(baseline)
     ranked = []
     for name in tried:
         if name in baseline:
             raise InputError(f"candidate {name!r} is already in the baseline")
         effects = (*baseline, name)
-        result = held_out_evaluation(_stack(signatures, effects), measured_mm, effects, **options)
+        result = evaluate(effects)
         ranked.append(Candidate(name, result, improvement(base, result, criterion)))
     ranked.sort(key=lambda c: (not c.verdict.significant, -c.verdict.delta_rmse_mm))
     return base, ranked
@@ -486,6 +502,7 @@ def error_ladder(
     block_length_bins: int = DEFAULT_BLOCK_LENGTH_BINS,
     n_bootstrap: int = DEFAULT_N_BOOTSTRAP,
     seed: int = 0,
+    searched: Mapping[str, int] | None = None,
 ) -> list[LadderRung]:
     """Held-out error of the baseline and after adding each effect in turn.
 
@@ -505,13 +522,21 @@ def error_ladder(
     effects = tuple(baseline)
     if not effects:
         raise InputError("the baseline model needs at least one effect")
-    result = held_out_evaluation(_stack(signatures, effects), measured_mm, effects, **options)
+    searched = dict(searched or {})
+
+    def evaluate(effects):
+        extra = sum(searched.get(n, 0) for n in effects)
+        return held_out_evaluation(
+            _stack(signatures, effects), measured_mm, effects, searched_parameters=extra, **options
+        )
+
+    result = evaluate(effects)
     rungs = [LadderRung(effects, None, result, None)]
     for name in additions:
         if name in effects:
             raise InputError(f"effect {name!r} is already in the model")
         effects = (*effects, name)
         previous = result
-        result = held_out_evaluation(_stack(signatures, effects), measured_mm, effects, **options)
+        result = evaluate(effects)
         rungs.append(LadderRung(effects, name, result, improvement(previous, result, criterion)))
     return rungs

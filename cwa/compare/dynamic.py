@@ -19,8 +19,18 @@ calibration needs.
 Built in (:func:`dynamic_effects`): ``speed_spread`` (traffic at v ± Δ as well as v),
 ``second_pantograph`` (a second pantograph 200 m behind the first, REFERENCE.md §5) and
 ``running_direction`` (traffic toward decreasing position; needs droppers placed
-symmetrically in the span). An unmodelled concentrated mass on the contact wire is not
-in the catalogue: the simulator cannot express a point mass yet.
+symmetrically in the span).
+
+A **searched** dynamic effect (:func:`is_searched`) has parameters that enter the
+simulation itself and cannot be fitted linearly: ``concentrated_mass`` (an unmodelled
+point mass on the contact wire) searches its position and mass on a small grid
+(:meth:`ConcentratedMass.search_grid`): positions at the largest peaks of the training
+residual of the model without it, masses from :data:`SEARCH_MASSES_KG`. Each grid point
+is a simulation variant at the nominal speed (``variant_runs``); the comparison keeps
+the one whose training fit has the lowest BIC, refines it on a finer grid around it
+(``refine_grid``: half a bin and a bin either side, the mass × 0.7 and × 1.4), and
+simulates the point it keeps at every speed of the traffic for the final signature.
+The penalised criterion counts the searched parameters (:mod:`cwa.compare.calibration`).
 """
 
 from __future__ import annotations
@@ -31,6 +41,7 @@ from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 import numpy as np
+from scipy.signal import find_peaks
 
 from cwa.compare.effects import Effect, EffectParameter, IntervalConditions
 from cwa.errors import InputError
@@ -196,9 +207,122 @@ class RunningDirection:
         )
 
 
+#: Masses tried by ``concentrated_mass`` [kg] [assumed: from a heavy clamp or splice
+#: (≈ 2 kg) to a section insulator (≈ 10 kg and more)].
+SEARCH_MASSES_KG = (2.0, 5.0, 10.0)
+#: Residual peaks tried as positions of ``concentrated_mass`` [-].
+SEARCH_POSITIONS = 3
+#: Smallest distance between two tried positions [m] (a mass's loss signature is a few
+#: metres wide, so closer peaks are one feature).
+SEARCH_SEPARATION_M = 10.0
+
+
+def is_searched(effect: object) -> bool:
+    """Whether an effect searches parameters of the simulation (has ``search_grid``)."""
+    return all(
+        callable(getattr(effect, method, None))
+        for method in ("search_grid", "refine_grid", "variant_runs")
+    )
+
+
+@dataclass(frozen=True)
+class ConcentratedMass:
+    """An unmodelled point mass on the contact wire, position and mass searched.
+
+    Attributes
+    ----------
+    masses_kg : tuple of float
+        Masses tried [kg].
+    n_positions : int
+        Residual peaks tried as positions.
+    separation_m : float
+        Smallest distance between tried positions [m].
+    """
+
+    masses_kg: tuple[float, ...] = SEARCH_MASSES_KG
+    n_positions: int = SEARCH_POSITIONS
+    separation_m: float = SEARCH_SEPARATION_M
+    name: str = "concentrated_mass"
+    physics: str = (
+        "a section insulator, splice or heavy clamp adds inertia and weight at one point "
+        "of the contact wire: the wire sags there and the pantograph must accelerate the "
+        "mass, so the contact force jumps and the head oscillates after it"
+    )
+    signature: str = (
+        "a local feature a few metres wide at one place on the line, not repeated span "
+        "after span: the loss changes sharply at the mass and rings after it in the "
+        "running direction"
+    )
+    without: str = "the contact wire has the same mass everywhere but at the droppers' clamps"
+    needs: tuple[str, ...] = ("passes",)
+    #: Parameters chosen by the search (position and mass), counted in the criterion.
+    n_searched: int = 2
+
+    @property
+    def parameters(self) -> tuple[EffectParameter, ...]:
+        masses = ", ".join(f"{m:g}" for m in self.masses_kg)
+        return (
+            _share(self.name),
+            EffectParameter(
+                "position_m",
+                "m",
+                True,
+                f"searched at the {self.n_positions} largest peaks of the training residual",
+            ),
+            EffectParameter("mass_kg", "kg", True, f"searched among {masses} kg"),
+        )
+
+    def search_grid(self, residual_mm, position_m) -> tuple[tuple[float, float], ...]:
+        """(survey position [m], mass [kg]) pairs to try.
+
+        Parameters
+        ----------
+        residual_mm : array_like, shape (bins,)
+            Training residual (measured − predicted loss) of the model without the
+            effect [mm], NaN for gaps.
+        position_m : array_like, shape (bins,)
+            Bin centres in survey coordinates [m].
+        """
+        r = np.nan_to_num(np.abs(np.asarray(residual_mm, dtype=float)))
+        x = np.asarray(position_m, dtype=float)
+        dx = float(np.median(np.diff(x))) if x.size > 1 else 1.0
+        distance = max(1, int(round(self.separation_m / dx)))
+        peaks, _ = find_peaks(np.concatenate(([0.0], r, [0.0])), distance=distance)
+        peaks = peaks - 1
+        best = peaks[np.argsort(r[peaks])[::-1][: self.n_positions]]
+        return tuple((float(x[i]), float(m)) for i in sorted(best) for m in self.masses_kg)
+
+    def refine_grid(self, point, bin_m: float) -> tuple[tuple[float, float], ...]:
+        """Points around the best coarse one: a bin either side, and the mass × 0.7, × 1.4.
+
+        The loss signature rings at a fixed distance from the mass, so a position a bin
+        off misplaces the whole pattern.
+        """
+        x_m, mass_kg = point
+        steps = (-1.0, -0.5, 0.5, 1.0)
+        return tuple((x_m + f * bin_m, mass_kg) for f in steps) + tuple(
+            (x_m, f * mass_kg) for f in (0.7, 1.4)
+        )
+
+    def variant_runs(
+        self, settings: RunSettings, model_position_m: float, mass_kg: float
+    ) -> tuple[tuple[RunSettings, float], ...]:
+        """The run with the mass added at ``model_position_m`` (line coordinates) [m]."""
+        return (
+            (
+                dataclasses.replace(
+                    settings,
+                    added_cw_masses=settings.added_cw_masses
+                    + ((float(model_position_m), float(mass_kg)),),
+                ),
+                1.0,
+            ),
+        )
+
+
 def dynamic_effects() -> dict[str, DynamicEffect]:
-    """The built-in dynamic effects, by name."""
-    effects = (SpeedSpread(), SecondPantograph(), RunningDirection())
+    """The built-in dynamic effects, by name (``concentrated_mass`` is searched)."""
+    effects = (SpeedSpread(), SecondPantograph(), RunningDirection(), ConcentratedMass())
     return {e.name: e for e in effects}
 
 

@@ -43,15 +43,22 @@ from cwa.compare.calibration import (
     InSampleWarning,
     LadderRung,
     error_ladder,
+    held_out_evaluation,
     rank_candidates,
 )
-from cwa.compare.dynamic import dynamic_effects, dynamic_signature_mm, is_dynamic
+from cwa.compare.dynamic import (
+    dynamic_effects,
+    dynamic_signature_mm,
+    is_dynamic,
+    is_searched,
+)
 from cwa.compare.effects import (
     KNOWN_NEEDS,
     Effect,
     IntervalConditions,
     SimulatedPass,
     builtin_effects,
+    check_dynamic_runs,
     check_needs,
 )
 from cwa.compare.locations import (
@@ -233,6 +240,9 @@ class Comparison:
     effects : dict of str to object
         The effects tried, by name.
     warnings : list of str
+    searched : dict of str to dict
+        The grid point each searched effect kept (``concentrated_mass``:
+        ``position_m`` in survey coordinates and ``mass_kg``), by effect name.
     """
 
     position_m: np.ndarray
@@ -253,6 +263,7 @@ class Comparison:
     simulated: dict[str, np.ndarray]
     effects: dict[str, object]
     warnings: list[str]
+    searched: dict[str, dict] = dataclasses.field(default_factory=dict)
 
     @property
     def final(self) -> LadderRung:
@@ -445,14 +456,23 @@ def compare_survey(
         if missing and name not in chosen:
             not_tried[name] = f"needs {' and '.join(missing)}"
             continue
-        if is_dynamic(effect):
+        if is_searched(effect):
+            tried[name] = (effect, ())  # its runs come after the search
+        elif is_dynamic(effect):
             try:
-                runs = effect.runs(case.run_settings, case.speeds)
+                returned = effect.runs(case.run_settings, case.speeds)
             except InputError as exc:
                 if name in chosen:
                     raise
                 not_tried[name] = str(exc)
                 continue
+            except Exception as exc:  # a bug in a user's runs() is an input error
+                raise InputError(
+                    f"effect {name!r}: runs(settings, speeds) failed: {type(exc).__name__}: {exc}"
+                ) from exc
+            # outside the try: a broken result of a user's candidate is an error, not
+            # an effect quietly left untried
+            runs = check_dynamic_runs(name, returned)
             if any(s.reverse for s, _ in runs) and not case.catenary.is_mirror_symmetric:
                 reason = "reverse running needs droppers placed symmetrically in the span"
                 if name in chosen:
@@ -491,7 +511,7 @@ def compare_survey(
         (dataclasses.replace(case.run_settings, speed_kmh=float(v)), float(w))
         for v, w in zip(case.speeds.speeds_kmh, case.speeds.weights, strict=True)
     ]
-    variants = {"": base_runs} | {n: r for n, (_, r) in tried.items() if r is not None}
+    variants = {"": base_runs} | {n: r for n, (_, r) in tried.items() if r}
     settings_list = list(dict.fromkeys(s for runs in variants.values() for s, _ in runs))
     losses = [nominal - series.avg_thickness_mm[k] for k in range(n_intervals)]
     by_settings = simulate_wires(case, position, losses, settings_list, max_workers, progress)
@@ -511,6 +531,8 @@ def compare_survey(
     base_intervals = [conditions(k, base_runs) for k in range(n_intervals)]
     signatures = {}
     for name, (effect, runs) in tried.items():
+        if runs == ():
+            continue  # searched: below
         if runs is None:
             columns = [np.asarray(effect.loss_mm(iv), dtype=float) for iv in base_intervals]
         else:
@@ -526,8 +548,36 @@ def compare_survey(
                 )
         signatures[name] = np.stack(columns)
 
+    searching = {n: e for n, (e, r) in tried.items() if r == ()}
+    searched: dict[str, dict] = {}
+    if searching:
+        simulated_n = len(settings_list) * n_intervals
+
+        def later(done: int, planned: int) -> None:
+            if progress is not None:
+                progress(simulated_n + done, simulated_n + planned)
+
+        searched, found = _search(
+            searching,
+            signatures,
+            [n for n in chosen if n not in searching],
+            measured,
+            base_runs,
+            model_x,
+            position,
+            losses,
+            by_settings,
+            conditions,
+            wear_terms,
+            case,
+            max_workers,
+            later,
+        )
+        signatures.update(found)
+
     floor = float(noise.pair_mm[-1])
-    options = dict(noise_floor_mm=floor, seed=seed)
+    penalties = {n: int(searching[n].n_searched) for n in searching}
+    options = dict(noise_floor_mm=floor, seed=seed, searched=penalties)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", InSampleWarning)  # reported once in ``notes``
         ladder = error_ladder(signatures, measured, baseline, additions, **options)
@@ -598,7 +648,124 @@ def compare_survey(
         simulated=simulated,
         effects={n: e for n, (e, _) in tried.items()},
         warnings=notes,
+        searched=searched,
     )
+
+
+def _search(
+    searching,
+    signatures,
+    reference,
+    measured,
+    base_runs,
+    model_x,
+    position,
+    losses,
+    by_settings,
+    conditions,
+    wear_terms,
+    case,
+    max_workers,
+    progress,
+):
+    """Search the grid of every searched effect; keep the point with the lowest training BIC.
+
+    The grid comes from the training residual of the ``reference`` model (the chosen
+    effects without the searched ones): what the model misses is where to look. Each
+    grid point's signature is the change of the wear-term loss at the nominal speed
+    when its variant is simulated (:func:`cwa.compare.dynamic.dynamic_signature_mm`).
+    """
+    n_intervals = measured.shape[0]
+    nominal = base_runs[len(base_runs) // 2][0]
+    train = slice(0, max(n_intervals - 1, 1))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", InSampleWarning)
+        fit = held_out_evaluation(
+            np.stack([signatures[n] for n in reference], axis=-1), measured, reference
+        )
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN bins stay NaN
+        residual = np.nanmean(measured[train] - fit.predicted_mm[train], axis=0)
+    dx = float(np.median(np.diff(position))) if position.size > 1 else 1.0
+    done = [0]
+
+    def simulate_points(points, runs_of):
+        """Signatures of grid points; their runs are simulated on every wire first."""
+        plan = [(point, runs_of(point)) for point in points]
+        new = [s for _, runs in plan for s, _ in runs if s not in by_settings[0]]
+        new = list(dict.fromkeys(new))
+        if new:
+            offset = done[0]
+
+            def report(d: int, t: int) -> None:
+                progress(offset + d, offset + t)
+
+            more = simulate_wires(case, position, losses, new, max_workers, report)
+            done[0] += len(new) * n_intervals
+            for k in range(n_intervals):
+                by_settings[k].update(more[k])
+        out = []
+        for point, runs in plan:
+            signature = np.stack(
+                [
+                    dynamic_signature_mm(
+                        conditions(k, runs_reference(runs)), conditions(k, runs), wear_terms
+                    )
+                    for k in range(n_intervals)
+                ]
+            )
+            out.append((point, signature))
+        return out
+
+    def runs_reference(runs):
+        # the same speeds without the searched change
+        return tuple(
+            (dataclasses.replace(s, added_cw_masses=nominal.added_cw_masses), w) for s, w in runs
+        )
+
+    def training_bic(name, signature):
+        names = (*reference, name)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", InSampleWarning)
+            return held_out_evaluation(
+                np.stack([*(signatures[n] for n in reference), signature], axis=-1),
+                measured,
+                names,
+            ).bic
+
+    def at_nominal(effect):
+        def runs_of(point):
+            return effect.variant_runs(
+                nominal, float(np.interp(point[0], position, model_x)), point[1]
+            )
+
+        return runs_of
+
+    kept, found = {}, {}
+    for name, effect in searching.items():
+        coarse = effect.search_grid(residual, position)
+        if not coarse:
+            continue
+        tried = simulate_points(coarse, at_nominal(effect))
+        best = min(tried, key=lambda item: training_bic(name, item[1]))
+        tried = [
+            best,
+            *simulate_points(effect.refine_grid(best[0], dx), at_nominal(effect)),
+        ]
+        point = min(tried, key=lambda item: training_bic(name, item[1]))[0]
+
+        def every_speed(point, effect=effect):
+            at = float(np.interp(point[0], position, model_x))
+            return tuple(
+                (r, w * share)
+                for s, w in base_runs
+                for r, share in effect.variant_runs(s, at, point[1])
+            )
+
+        ((_, signature),) = simulate_points([point], every_speed)
+        kept[name] = {"position_m": float(point[0]), "mass_kg": float(point[1])}
+        found[name] = signature
+    return kept, found
 
 
 def _number(value: float) -> float | None:
