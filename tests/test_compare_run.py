@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -234,3 +236,48 @@ def test_a_survey_worn_by_the_model_itself_is_recovered_exactly(tmp_path):
     # with nothing left to try the diagnosis says so plainly
     assert diagnosis_dict(result)["unexplained"] is True
     assert any("no candidate effect" in line for line in summary_lines(result))
+
+
+def test_a_hidden_point_mass_is_found_by_the_search(tmp_path):
+    # Truth: each year the wire loses c × the mechanical loss simulated with a 5 kg mass
+    # at 29 m of the line (survey 9 m). With no noise the search must keep that grid point
+    # (a residual peak, a mass of the grid), and the refit must reproduce the truth
+    # exactly: c·L_base + s·(L_mass − L_base) with s = c.
+    case = tiny_case(tmp_path, current_a=None)
+    catalogue = builtin_effects()
+    x = 0.5 * np.arange(39)
+    thickness = [np.full(x.size, 11.5)]
+    c_true = 0.37
+    wire = wire_type(case.catenary.wire_type)
+    heavy = dataclasses.replace(case.run_settings, added_cw_masses=((29.0, 5.0),))
+    for _ in range(3):
+        loss = wire.nominal_diameter_mm - thickness[-1]
+        outcomes = simulate_wires(case, x, [loss], [heavy])[0]
+        interval = interval_conditions(
+            x, case.passes_per_year, loss, wire, outcomes, [(heavy, 1.0)]
+        )
+        thickness.append(thickness[-1] - c_true * catalogue["mechanical"].loss_mm(interval))
+    years = np.arange(2020, 2020 + len(thickness))
+    avg = np.array(thickness)
+    series = AlignedSeries(
+        section="S",
+        wire="W",
+        position_m=x,
+        years=years,
+        epoch_years=years.astype(float),
+        avg_thickness_mm=avg,
+        min_thickness_mm=avg - 0.05,
+        shift_m={int(y): 0.0 for y in years},
+        correlation={int(y): 1.0 for y in years},
+        reference_year=2020,
+        sampling_interval_m=0.5,
+        reported={int(y): (x, a, a - 0.05) for y, a in zip(years, avg, strict=True)},
+    )
+    result = compare_survey(series, case, ["mechanical"], candidates=("concentrated_mass",))
+    assert result.searched["concentrated_mass"] == {"position_m": 9.0, "mass_kg": 5.0}
+    (candidate,) = result.candidates
+    assert candidate.result.coefficients == pytest.approx([c_true, c_true], rel=1e-6)
+    assert candidate.rmse_mm < 1e-9 < result.final.result.scores.rmse_mm
+    assert candidate.verdict.significant
+    entry = diagnosis_dict(result)["candidates"][0]
+    assert entry["searched"] == {"position_m": 9.0, "mass_kg": 5.0}

@@ -66,6 +66,14 @@ def add_arguments(p) -> None:
         default=None,
         help="factor on k3 of the arc term in the truth (default 1e6, see cwa.synth)",
     )
+    p.add_argument(
+        "--truth-point-mass",
+        action="append",
+        default=[],
+        metavar="POSITION_M:MASS_KG",
+        help="a concentrated mass on the contact wire in the truth, at a survey position "
+        "[m] (repeatable), e.g. 312.5:8",
+    )
     p.add_argument("--first-year", type=int, default=2021, help="year of the first campaign")
     p.add_argument("--seed", type=int, required=True, help="seed of every random draw")
     p.add_argument(
@@ -80,6 +88,18 @@ def add_arguments(p) -> None:
     )
     p.add_argument("--quiet", action="store_true", help="no summary on the terminal")
     p.add_argument("--out", type=Path, required=True, help="survey file (.csv or .parquet)")
+
+
+def _point_mass(text: str) -> tuple[float, float]:
+    position, sep, mass = text.partition(":")
+    try:
+        if not sep:
+            raise ValueError
+        return float(position), float(mass)
+    except ValueError:
+        raise InputError(
+            f"--truth-point-mass {text!r}: expected POSITION_M:MASS_KG, e.g. 312.5:8"
+        ) from None
 
 
 def truth_path(survey_path: Path) -> Path:
@@ -121,6 +141,7 @@ def run(args) -> int:
     names = tuple(n.strip() for n in args.truth_effects.split(",") if n.strip())
     arc_factor = ARC_K3_FACTOR if args.truth_arc_k3_factor is None else args.truth_arc_k3_factor
     truth_terms(names)
+    masses = tuple(_point_mass(text) for text in args.truth_point_mass)
     truth = TruthSettings(
         effects=names,
         speed_kmh=args.speed_kmh,
@@ -131,6 +152,7 @@ def run(args) -> int:
         second_pantograph=args.truth_second_pantograph,
         reverse_share=args.truth_reverse_share,
         arc_k3_factor=arc_factor,
+        point_masses=masses,
         first_year=args.first_year,
     )
     preset, catenary, pantograph = load_case(args.preset, args.config)

@@ -23,14 +23,13 @@ symmetrically in the span).
 
 A **searched** dynamic effect (:func:`is_searched`) has parameters that enter the
 simulation itself and cannot be fitted linearly: ``concentrated_mass`` (an unmodelled
-point mass on the contact wire) searches its position and mass on a small grid
-(:meth:`ConcentratedMass.search_grid`): positions at the largest peaks of the training
-residual of the model without it, masses from :data:`SEARCH_MASSES_KG`. Each grid point
-is a simulation variant at the nominal speed (``variant_runs``); the comparison keeps
-the one whose training fit has the lowest BIC, refines it on a finer grid around it
-(``refine_grid``: half a bin and a bin either side, the mass × 0.7 and × 1.4), and
-simulates the point it keeps at every speed of the traffic for the final signature.
-The penalised criterion counts the searched parameters (:mod:`cwa.compare.calibration`).
+point mass on the contact wire) searches its position and mass
+(:class:`ConcentratedMass`). Each point tried is a simulation variant at the nominal
+speed (``variant_runs``) whose signature is the change of the wear-term loss; the
+comparison keeps the point whose *training* fit has the lowest BIC (the held-out
+interval plays no part in the search), and simulates it at every speed of the traffic
+for the final signature. The penalised criterion counts the searched parameters
+(:mod:`cwa.compare.calibration`).
 """
 
 from __future__ import annotations
@@ -41,7 +40,6 @@ from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 import numpy as np
-from scipy.signal import find_peaks
 
 from cwa.compare.effects import Effect, EffectParameter, IntervalConditions
 from cwa.errors import InputError
@@ -207,14 +205,19 @@ class RunningDirection:
         )
 
 
-#: Masses tried by ``concentrated_mass`` [kg] [assumed: from a heavy clamp or splice
-#: (≈ 2 kg) to a section insulator (≈ 10 kg and more)].
-SEARCH_MASSES_KG = (2.0, 5.0, 10.0)
-#: Residual peaks tried as positions of ``concentrated_mass`` [-].
-SEARCH_POSITIONS = 3
-#: Smallest distance between two tried positions [m] (a mass's loss signature is a few
-#: metres wide, so closer peaks are one feature).
-SEARCH_SEPARATION_M = 10.0
+#: First mass tried by ``concentrated_mass`` [kg] [assumed: between a heavy clamp or
+#: splice (≈ 2 kg) and a section insulator (≈ 10 kg and more)].
+SEARCH_START_MASS_KG = 5.0
+#: Range of masses the local search may reach [kg].
+SEARCH_MASS_RANGE_KG = (1.0, 40.0)
+#: Window in which the training residual's energy locates a mass [m], and the step of
+#: the first positions tried across it [m]. A mass reflects the wave the pantograph
+#: sends ahead, so its loss signature starts metres before it and rings after it: the
+#: largest single residual is not where the mass is, the residual's energy is around it.
+SEARCH_WINDOW_M = 12.0
+SEARCH_STEP_M = 1.5
+#: Rounds of the local search at most.
+SEARCH_ROUNDS = 4
 
 
 def is_searched(effect: object) -> bool:
@@ -229,29 +232,39 @@ def is_searched(effect: object) -> bool:
 class ConcentratedMass:
     """An unmodelled point mass on the contact wire, position and mass searched.
 
+    The search (run by :func:`cwa.compare.run.compare_survey`): the window of
+    :data:`SEARCH_WINDOW_M` where the training residual of the model without the mass
+    has the most energy, positions across it every :data:`SEARCH_STEP_M` with
+    :data:`SEARCH_START_MASS_KG` (:meth:`search_grid`); then a local search from the best
+    point (:meth:`refine_grid`: half a bin and a bin either side, half and twice the
+    mass) until the best point stays, at most :data:`SEARCH_ROUNDS` rounds.
+
     Attributes
     ----------
-    masses_kg : tuple of float
-        Masses tried [kg].
-    n_positions : int
-        Residual peaks tried as positions.
-    separation_m : float
-        Smallest distance between tried positions [m].
+    start_mass_kg : float
+        Mass of the first positions tried [kg].
+    window_m, step_m : float
+        Window located by the residual's energy and the step across it [m].
+    mass_range_kg : (float, float)
+        Masses the local search may reach [kg].
     """
 
-    masses_kg: tuple[float, ...] = SEARCH_MASSES_KG
-    n_positions: int = SEARCH_POSITIONS
-    separation_m: float = SEARCH_SEPARATION_M
+    start_mass_kg: float = SEARCH_START_MASS_KG
+    window_m: float = SEARCH_WINDOW_M
+    step_m: float = SEARCH_STEP_M
+    mass_range_kg: tuple[float, float] = SEARCH_MASS_RANGE_KG
+    rounds: int = SEARCH_ROUNDS
     name: str = "concentrated_mass"
     physics: str = (
         "a section insulator, splice or heavy clamp adds inertia and weight at one point "
-        "of the contact wire: the wire sags there and the pantograph must accelerate the "
-        "mass, so the contact force jumps and the head oscillates after it"
+        "of the contact wire: the wire sags there, the wave the pantograph sends ahead "
+        "is reflected back to it, and the pantograph must accelerate the mass, so the "
+        "contact force changes sharply and the head rings after it"
     )
     signature: str = (
-        "a local feature a few metres wide at one place on the line, not repeated span "
-        "after span: the loss changes sharply at the mass and rings after it in the "
-        "running direction"
+        "a local feature about ten metres wide at one place on the line, not repeated "
+        "span after span: loss changes from a few metres before the mass (the reflected "
+        "wave) to a few metres after it (the ringing)"
     )
     without: str = "the contact wire has the same mass everywhere but at the droppers' clamps"
     needs: tuple[str, ...] = ("passes",)
@@ -260,20 +273,25 @@ class ConcentratedMass:
 
     @property
     def parameters(self) -> tuple[EffectParameter, ...]:
-        masses = ", ".join(f"{m:g}" for m in self.masses_kg)
+        low, high = self.mass_range_kg
         return (
             _share(self.name),
             EffectParameter(
                 "position_m",
                 "m",
                 True,
-                f"searched at the {self.n_positions} largest peaks of the training residual",
+                f"searched in the {self.window_m:g} m where the training residual is largest",
             ),
-            EffectParameter("mass_kg", "kg", True, f"searched among {masses} kg"),
+            EffectParameter(
+                "mass_kg",
+                "kg",
+                True,
+                f"searched from {self.start_mass_kg:g} kg in {low:g}–{high:g}",
+            ),
         )
 
     def search_grid(self, residual_mm, position_m) -> tuple[tuple[float, float], ...]:
-        """(survey position [m], mass [kg]) pairs to try.
+        """First (survey position [m], mass [kg]) points to try.
 
         Parameters
         ----------
@@ -283,26 +301,30 @@ class ConcentratedMass:
         position_m : array_like, shape (bins,)
             Bin centres in survey coordinates [m].
         """
-        r = np.nan_to_num(np.abs(np.asarray(residual_mm, dtype=float)))
+        r = np.nan_to_num(np.asarray(residual_mm, dtype=float))
         x = np.asarray(position_m, dtype=float)
-        dx = float(np.median(np.diff(x))) if x.size > 1 else 1.0
-        distance = max(1, int(round(self.separation_m / dx)))
-        peaks, _ = find_peaks(np.concatenate(([0.0], r, [0.0])), distance=distance)
-        peaks = peaks - 1
-        best = peaks[np.argsort(r[peaks])[::-1][: self.n_positions]]
-        return tuple((float(x[i]), float(m)) for i in sorted(best) for m in self.masses_kg)
+        if x.size < 2 or not np.any(r):
+            return ()
+        dx = float(np.median(np.diff(x)))
+        width = max(1, int(round(self.window_m / dx)))
+        energy = np.convolve(r**2, np.ones(width), mode="same")
+        centre = float(x[int(np.argmax(energy))])
+        half = 0.5 * self.window_m
+        positions = np.arange(centre - half, centre + half + 1e-9, self.step_m)
+        positions = positions[(positions >= x[0]) & (positions <= x[-1])]
+        return tuple((float(p), float(self.start_mass_kg)) for p in positions)
 
     def refine_grid(self, point, bin_m: float) -> tuple[tuple[float, float], ...]:
-        """Points around the best coarse one: a bin either side, and the mass × 0.7, × 1.4.
+        """Neighbours of ``point``: half a bin and a bin either side, half and twice the mass.
 
-        The loss signature rings at a fixed distance from the mass, so a position a bin
-        off misplaces the whole pattern.
+        The signature is tied to where the mass is, so a position a bin off misplaces
+        the whole pattern.
         """
         x_m, mass_kg = point
-        steps = (-1.0, -0.5, 0.5, 1.0)
-        return tuple((x_m + f * bin_m, mass_kg) for f in steps) + tuple(
-            (x_m, f * mass_kg) for f in (0.7, 1.4)
-        )
+        low, high = self.mass_range_kg
+        moves = tuple((x_m + f * bin_m, mass_kg) for f in (-1.0, -0.5, 0.5, 1.0))
+        masses = tuple((x_m, m) for m in (0.5 * mass_kg, 2.0 * mass_kg) if low <= m <= high)
+        return moves + masses
 
     def variant_runs(
         self, settings: RunSettings, model_position_m: float, mass_kg: float

@@ -438,7 +438,11 @@ def compare_survey(
     if len(set(chosen)) != len(chosen):
         raise InputError(f"an effect is listed twice in {chosen}")
     check_needs([catalogue[n] for n in chosen], case.available)
-    wear_terms = [catalogue[n] for n in baseline if not is_dynamic(catalogue[n])]
+    wear_terms = [
+        catalogue[n]
+        for n in baseline
+        if not is_dynamic(catalogue[n]) and not is_searched(catalogue[n])
+    ]
     if not wear_terms:
         raise InputError("the baseline needs at least one wear-term effect (e.g. mechanical)")
     if not isinstance(max_workers, int) or max_workers < 1:
@@ -748,11 +752,13 @@ def _search(
             continue
         tried = simulate_points(coarse, at_nominal(effect))
         best = min(tried, key=lambda item: training_bic(name, item[1]))
-        tried = [
-            best,
-            *simulate_points(effect.refine_grid(best[0], dx), at_nominal(effect)),
-        ]
-        point = min(tried, key=lambda item: training_bic(name, item[1]))[0]
+        for _ in range(int(getattr(effect, "rounds", 1))):
+            near = simulate_points(effect.refine_grid(best[0], dx), at_nominal(effect))
+            better = min([best, *near], key=lambda item: training_bic(name, item[1]))
+            if better[0] == best[0]:
+                break
+            best = better
+        point = best[0]
 
         def every_speed(point, effect=effect):
             at = float(np.interp(point[0], position, model_x))
@@ -825,8 +831,14 @@ def summary_lines(comparison: Comparison) -> list[str]:
     if helpful:
         best = helpful[0]
         effect = comparison.effects[best.effect]
+        found = comparison.searched.get(best.effect)
+        where = (
+            ""
+            if not found
+            else " (searched: " + ", ".join(f"{k} {v:g}" for k, v in found.items()) + ")"
+        )
         lines.append(
-            f"best candidate: adding {best.effect} lowers the held-out RMSE from "
+            f"best candidate: adding {best.effect}{where} lowers the held-out RMSE from "
             f"{comparison.final.result.scores.rmse_mm:.4f} to {best.rmse_mm:.4f} mm "
             f"(noise floor {floor:.4f} mm): {effect.signature}"
         )
@@ -877,6 +889,11 @@ def diagnosis_dict(comparison: Comparison) -> dict:
                 "criterion": c.verdict.criterion,
                 "significant": bool(c.verdict.significant),
                 "signature": comparison.effects[c.effect].signature,
+                **(
+                    {"searched": dict(comparison.searched[c.effect])}
+                    if c.effect in comparison.searched
+                    else {}
+                ),
             }
             for c in comparison.candidates
         ],
