@@ -122,7 +122,8 @@ def test_ladder_and_candidates_cover_the_catalogue(comparison):
     assert [r.added for r in comparison.ladder] == [None, "arcing"]
     catalogue = set(builtin_effects()) | set(dynamic_effects())
     tried = {c.effect for c in comparison.candidates} | set(comparison.final.effects)
-    assert tried == catalogue
+    assert tried | set(comparison.not_tried) == catalogue
+    assert not tried & set(comparison.not_tried)
     significant = [c.verdict.significant for c in comparison.candidates]
     assert significant == sorted(significant, reverse=True)
 

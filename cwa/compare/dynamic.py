@@ -218,6 +218,10 @@ SEARCH_WINDOW_M = 12.0
 SEARCH_STEP_M = 1.5
 #: Rounds of the local search at most.
 SEARCH_ROUNDS = 4
+#: A mass is looked for only where the residual has a local feature: the window's
+#: energy must be this many times the median window's [-]. Measured on the Dutch line
+#: (2000 passes a month, four campaigns): 27 with a hidden 10 kg mass, 6.4 without.
+SEARCH_MIN_CONTRAST = 10.0
 
 
 def is_searched(effect: object) -> bool:
@@ -234,10 +238,13 @@ class ConcentratedMass:
 
     The search (run by :func:`cwa.compare.run.compare_survey`): the window of
     :data:`SEARCH_WINDOW_M` where the training residual of the model without the mass
-    has the most energy, positions across it every :data:`SEARCH_STEP_M` with
-    :data:`SEARCH_START_MASS_KG` (:meth:`search_grid`); then a local search from the best
-    point (:meth:`refine_grid`: half a bin and a bin either side, half and twice the
-    mass) until the best point stays, at most :data:`SEARCH_ROUNDS` rounds.
+    has the most energy (if it stands out by :data:`SEARCH_MIN_CONTRAST` against the
+    median window on a survey of at least four windows; otherwise the effect is not
+    tried), positions across it every
+    :data:`SEARCH_STEP_M` with :data:`SEARCH_START_MASS_KG` (:meth:`search_grid`); then
+    a local search from the best point (:meth:`refine_grid`: half a bin and a bin
+    either side, half and twice the mass) until the best point stays, at most
+    :data:`SEARCH_ROUNDS` rounds.
 
     Attributes
     ----------
@@ -245,6 +252,8 @@ class ConcentratedMass:
         Mass of the first positions tried [kg].
     window_m, step_m : float
         Window located by the residual's energy and the step across it [m].
+    min_contrast : float
+        Energy of the window against the median window needed to search [-].
     mass_range_kg : (float, float)
         Masses the local search may reach [kg].
     """
@@ -254,6 +263,7 @@ class ConcentratedMass:
     step_m: float = SEARCH_STEP_M
     mass_range_kg: tuple[float, float] = SEARCH_MASS_RANGE_KG
     rounds: int = SEARCH_ROUNDS
+    min_contrast: float = SEARCH_MIN_CONTRAST
     name: str = "concentrated_mass"
     physics: str = (
         "a section insulator, splice or heavy clamp adds inertia and weight at one point "
@@ -308,6 +318,10 @@ class ConcentratedMass:
         dx = float(np.median(np.diff(x)))
         width = max(1, int(round(self.window_m / dx)))
         energy = np.convolve(r**2, np.ones(width), mode="same")
+        # on a survey of a few windows every window is local: no contrast to ask for
+        long_enough = x[-1] - x[0] >= 4.0 * self.window_m
+        if long_enough and energy.max() < self.min_contrast * np.median(energy):
+            return ()  # no local feature stands out: nothing for a point mass to explain
         centre = float(x[int(np.argmax(energy))])
         half = 0.5 * self.window_m
         positions = np.arange(centre - half, centre + half + 1e-9, self.step_m)

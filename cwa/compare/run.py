@@ -576,6 +576,7 @@ def compare_survey(
             case,
             max_workers,
             later,
+            not_tried,
         )
         signatures.update(found)
 
@@ -671,6 +672,7 @@ def _search(
     case,
     max_workers,
     progress,
+    not_tried,
 ):
     """Search the grid of every searched effect; keep the point with the lowest training BIC.
 
@@ -749,6 +751,7 @@ def _search(
     for name, effect in searching.items():
         coarse = effect.search_grid(residual, position)
         if not coarse:
+            not_tried[name] = "the training residual has no local feature for it to explain"
             continue
         tried = simulate_points(coarse, at_nominal(effect))
         best = min(tried, key=lambda item: training_bic(name, item[1]))

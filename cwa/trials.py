@@ -1,0 +1,392 @@
+"""Hidden-effect trials: does the diagnosis find an effect that was hidden in the truth?
+
+A trial (issue 5 item 6) synthesises a survey (:func:`cwa.synth.synthesize_survey`)
+from a truth = base model + one hidden effect, aligns it as a user's survey is aligned
+(through a file, :func:`cwa.analysis.alignment.align_survey`) and compares it
+(:func:`cwa.compare.run.compare_survey`) with the base model *without* the effect,
+every other effect of the catalogue a candidate. It reports:
+
+* the hidden effect's **share** of the loss: the RMS over all intervals and bins of the
+  noise-free yearly loss with it minus without it. The *twin* truth without it has the
+  same seed and the same random draws (:func:`twin_of`), so the difference is the
+  effect alone;
+* the **noise floor** of the survey (:func:`cwa.compare.scores.yearly_loss_noise_floor`),
+  over all pairs (against the share) and of the held-out pair (against the RMSE);
+* the hidden effect's **rank** among the candidates and whether it is significant,
+  every candidate reported significant, and the held-out RMSE before and after adding
+  it, against the measurement and against the noise-free truth.
+
+The criteria of issue 5 (:class:`TrialResult`): ranked first and significant; adding
+it cuts the held-out RMSE by at least 40 % to within 2× the noise floor; against the
+noise-free truth by at least 60 %. A null trial (no hidden effect) counts the
+candidates reported significant; a *removal* trial hides an effect that is left out of
+the candidates, and asks whether the failure list finds it and no candidate claims it.
+
+The scenarios of :func:`standard_trials` are the ones the test suite runs and
+``benchmarks/bench_hidden_effects.py`` prints.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import tempfile
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from cwa.analysis.alignment import AlignedSeries, align_survey
+from cwa.compare.dynamic import dynamic_effects
+from cwa.compare.effects import builtin_effects
+from cwa.compare.run import CompareCase, Comparison, compare_survey
+from cwa.compare.scores import loss_scores
+from cwa.sim.presets import get_preset
+from cwa.survey import read_survey
+from cwa.synth import SyntheticSurvey, TruthSettings, synthesize_survey
+from cwa.wear.evolution import speed_spread
+
+#: Campaigns of every trial: three intervals, two to calibrate on and one to score.
+YEARS = 4
+#: Speed spread of the base model and of most truths [km/h] (the seed's 200 ± 3).
+BASE_SPREAD_KMH = 3.0
+#: Reverse share and speed spread of a twin that keep the truth's random draws while
+#: adding no traffic of their own [-], [km/h].
+TWIN_REVERSE_SHARE = 1e-12
+TWIN_SPREAD_KMH = 1e-9
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One scenario: the truth, its twin without the hidden effect, the base model.
+
+    Attributes
+    ----------
+    hidden : str
+        The effect hidden in the truth ("" for a null trial).
+    preset : str
+        Catenary and pantograph preset.
+    truth : TruthSettings
+    twin : TruthSettings or None
+        The truth without the hidden effect, same draws (None for a null trial).
+    base_spread_kmh : float
+        Speed spread of the base model [km/h] (0: one speed).
+    seed : int
+    static_force_factor : float
+        Factor on the preset pantograph's static force, in the truth and the model [-].
+    candidates : tuple of str or None
+        Effects tried; None for the whole catalogue but the base model's.
+    """
+
+    hidden: str
+    preset: str
+    truth: TruthSettings
+    twin: TruthSettings | None
+    base_spread_kmh: float
+    seed: int
+    static_force_factor: float = 1.0
+    candidates: tuple[str, ...] | None = None
+
+
+def twin_of(truth: TruthSettings, hidden: str) -> TruthSettings:
+    """The truth without ``hidden``, keeping every random draw of ``truth``."""
+    if hidden == "running_direction":
+        return dataclasses.replace(truth, reverse_share=TWIN_REVERSE_SHARE)
+    if hidden == "second_pantograph":
+        return dataclasses.replace(truth, second_pantograph=False)
+    if hidden == "speed_spread":
+        return dataclasses.replace(truth, speed_spread_kmh=TWIN_SPREAD_KMH)
+    if hidden == "concentrated_mass":
+        return dataclasses.replace(truth, point_masses=())
+    if hidden in truth.effects:
+        return dataclasses.replace(truth, effects=tuple(e for e in truth.effects if e != hidden))
+    raise ValueError(f"no twin for hidden effect {hidden!r}")
+
+
+@dataclass(frozen=True)
+class TrialResult:
+    """What a trial measured (see the module docstring).
+
+    Attributes
+    ----------
+    trial : Trial
+    share_mm : float
+        RMS of the hidden effect's share of the yearly loss [mm] (NaN for a null trial).
+    floor_total_mm, floor_mm : float
+        Noise floor over all pairs and of the held-out pair [mm].
+    rank : int or None
+        1-based rank of the hidden effect among the candidates (None if not tried).
+    significant : tuple of str
+        Candidates reported significant.
+    rmse_before_mm, rmse_after_mm : float
+        Held-out RMSE against the measurement of the base model and with the hidden
+        effect added [mm] (``after`` NaN if not tried).
+    truth_before_mm, truth_after_mm : float
+        The same against the noise-free truth [mm].
+    measurement_error_mm : float
+        RMS of the held-out pair's (measured − noise-free) loss [mm]: what the floor
+        estimates.
+    comparison : Comparison
+    seconds : float
+        Wall time of the trial [s].
+    """
+
+    trial: Trial
+    share_mm: float
+    floor_total_mm: float
+    floor_mm: float
+    rank: int | None
+    significant: tuple[str, ...]
+    rmse_before_mm: float
+    rmse_after_mm: float
+    truth_before_mm: float
+    truth_after_mm: float
+    measurement_error_mm: float
+    comparison: Comparison
+    seconds: float
+
+    @property
+    def share_ratio(self) -> float:
+        """Share over the noise floor of all pairs [-]."""
+        return self.share_mm / self.floor_total_mm
+
+    @property
+    def rmse_cut(self) -> float:
+        """Relative cut of the held-out RMSE against the measurement [-]."""
+        return 1.0 - self.rmse_after_mm / self.rmse_before_mm
+
+    @property
+    def truth_cut(self) -> float:
+        """Relative cut of the held-out RMSE against the noise-free truth [-]."""
+        return 1.0 - self.truth_after_mm / self.truth_before_mm
+
+    @property
+    def ranked_first(self) -> bool:
+        """Ranked first and significant."""
+        return self.rank == 1 and self.trial.hidden in self.significant
+
+    @property
+    def error_falls(self) -> bool:
+        """Held-out RMSE cut by ≥ 40 % to within 2× the held-out noise floor."""
+        return self.rmse_cut >= 0.4 and self.rmse_after_mm <= 2.0 * self.floor_mm
+
+    @property
+    def truth_falls(self) -> bool:
+        """RMSE against the noise-free truth cut by ≥ 60 %."""
+        return self.truth_cut >= 0.6
+
+
+def _synth(trial: Trial, truth: TruthSettings, workers: int) -> SyntheticSurvey:
+    preset = get_preset(trial.preset)
+    pantograph = dataclasses.replace(
+        preset.pantograph,
+        static_force_n=preset.pantograph.static_force_n * trial.static_force_factor,
+    )
+    return synthesize_survey(
+        preset.catenary, pantograph, preset.settings(), truth, seed=trial.seed, max_workers=workers
+    )
+
+
+def aligned_survey(made: SyntheticSurvey, directory: Path) -> AlignedSeries:
+    """The synthetic survey aligned as a user's would be: written, read, aligned."""
+    path = directory / "survey.csv"
+    made.survey.to_csv(path, index=False)
+    (series,) = align_survey(read_survey(path))
+    return series
+
+
+def truth_on_series(made: SyntheticSurvey, series: AlignedSeries) -> np.ndarray:
+    """Noise-free yearly loss [mm], shape (intervals, bins), on the aligned grid.
+
+    The aligned grid is the first campaign's, which carries no offset, so its bins are
+    the truth's bins; bins off the truth's grid are NaN.
+    """
+    truth = made.truth
+    yearly = np.diff(truth.avg_loss_mm, axis=0)
+    index = np.clip(np.searchsorted(truth.position_m, series.position_m - 1e-6), 0, None)
+    index = np.minimum(index, truth.position_m.size - 1)
+    on = np.isclose(truth.position_m[index], series.position_m)
+    out = np.full((yearly.shape[0], series.position_m.size), np.nan)
+    out[:, on] = yearly[:, index[on]]
+    return out
+
+
+def compare_case(trial: Trial) -> CompareCase:
+    """The base model a user would set up for the trial's line and traffic."""
+    preset = get_preset(trial.preset)
+    pantograph = dataclasses.replace(
+        preset.pantograph,
+        static_force_n=preset.pantograph.static_force_n * trial.static_force_factor,
+    )
+    return CompareCase(
+        catenary=preset.catenary,
+        pantograph=pantograph,
+        run_settings=preset.settings(),
+        speeds=speed_spread(trial.truth.speed_kmh, trial.base_spread_kmh),
+        passes_per_year=12.0 * trial.truth.passes_per_month,
+        current_a=trial.truth.current_a,
+        wires_per_contact=preset.catenary.contact_wires,
+    )
+
+
+def run_trial(trial: Trial, workers: int = 2, directory: Path | None = None) -> TrialResult:
+    """Synthesise, align, compare and score one trial."""
+    start = time.perf_counter()
+    made = _synth(trial, trial.truth, workers)
+    share = float("nan")
+    if trial.twin is not None:
+        twin = _synth(trial, trial.twin, workers)
+        difference = np.diff(made.truth.avg_loss_mm, axis=0) - np.diff(
+            twin.truth.avg_loss_mm, axis=0
+        )
+        share = float(np.sqrt(np.mean(difference**2)))
+    with tempfile.TemporaryDirectory(dir=directory) as tmp:
+        series = aligned_survey(made, Path(tmp))
+    comparison = compare_survey(
+        series,
+        compare_case(trial),
+        ["mechanical"],
+        candidates=trial.candidates,
+        max_workers=workers,
+    )
+    base = comparison.final.result
+    true_last = truth_on_series(made, series)[-1]
+    names = [c.effect for c in comparison.candidates]
+    rank = names.index(trial.hidden) + 1 if trial.hidden in names else None
+    after = truth_after = float("nan")
+    if rank is not None:
+        hidden = comparison.candidates[rank - 1].result
+        after = hidden.scores.rmse_mm
+        truth_after = loss_scores(true_last, hidden.predicted_mm[-1]).rmse_mm
+    return TrialResult(
+        trial=trial,
+        share_mm=share,
+        floor_total_mm=float(comparison.noise.total_mm),
+        floor_mm=float(comparison.noise.pair_mm[-1]),
+        rank=rank,
+        significant=tuple(c.effect for c in comparison.candidates if c.verdict.significant),
+        rmse_before_mm=float(base.scores.rmse_mm),
+        rmse_after_mm=float(after),
+        truth_before_mm=float(loss_scores(true_last, base.predicted_mm[-1]).rmse_mm),
+        truth_after_mm=float(truth_after),
+        measurement_error_mm=float(loss_scores(true_last, comparison.measured_mm[-1]).rmse_mm),
+        comparison=comparison,
+        seconds=time.perf_counter() - start,
+    )
+
+
+def catalogue_without(*names: str) -> tuple[str, ...]:
+    """Every effect of the built-in catalogue but ``names`` and the base ``mechanical``."""
+    every = [*builtin_effects(), *dynamic_effects()]
+    return tuple(n for n in every if n not in names and n != "mechanical")
+
+
+#: Removal trial: a mass hidden at this survey position [m] (between two droppers) [kg].
+REMOVAL_MASS = (313.6, 10.0)
+
+
+def standard_trials() -> list[Trial]:
+    """The five hidden-effect scenarios of issue 5 item 6.
+
+    Each is sized so that the hidden effect's share of the loss is at least 3× the noise
+    floor (measured shares in ``benchmarks/bench_hidden_effects.py``); the traffic is
+    heavy where the effect is a small part of each pass's wear:
+
+    * ``arcing``: C440 at 200 ± 3 km/h (contact loss in ≈ 2 % of the bins), 1000 A,
+      3000 passes a month; the truth scales k3 by 1.2e7 (with Table 2's k3 the arc term
+      is ≈ 1e-7 of the others, REFERENCE.md §3). Three campaigns: a fourth year wears
+      the contact-loss spots through;
+    * ``joule``: C440 at 200 ± 3 km/h, 4000 A (1000 A per strip contact, the top of
+      the fitted range), 6000 passes a month: the heating is largest where the force
+      is low, unlike friction;
+    * ``running_direction``: the Dutch line at 120 ± 3 km/h, 1000 A, 2300 passes a
+      month, half of them reversed;
+    * ``second_pantograph``: C440 at 220 ± 3 km/h (above the fitted 160–200 km/h: the
+      trailing pantograph's wave interaction grows with speed), 28 000 passes a month,
+      every train with two pantographs 200 m apart;
+    * ``speed_spread``: C440, truth speeds inside 200 ± 15 km/h, 24 000 passes a month;
+      the base model runs at 200 km/h only.
+
+    Where the hidden effect is not the speed spread, the base model runs at the truth's
+    v ± 3 km/h, so ``speed_spread`` is not a candidate there.
+    """
+    c440 = dict(speed_kmh=200.0, speed_spread_kmh=BASE_SPREAD_KMH, years=YEARS)
+    arcing = TruthSettings(
+        effects=("mechanical", "arcing"),
+        passes_per_month=3000.0,
+        current_a=1000.0,
+        arc_k3_factor=1.2e7,
+        **{**c440, "years": 3},
+    )
+    joule = TruthSettings(
+        effects=("mechanical", "joule"), passes_per_month=6000.0, current_a=4000.0, **c440
+    )
+    reverse = TruthSettings(
+        effects=("mechanical",),
+        speed_kmh=120.0,
+        speed_spread_kmh=BASE_SPREAD_KMH,
+        years=YEARS,
+        passes_per_month=2300.0,
+        current_a=1000.0,
+        reverse_share=0.5,
+    )
+    second = TruthSettings(
+        effects=("mechanical",),
+        passes_per_month=28000.0,
+        current_a=1000.0,
+        second_pantograph=True,
+        **{**c440, "speed_kmh": 220.0},
+    )
+    spread = TruthSettings(
+        effects=("mechanical",),
+        passes_per_month=24000.0,
+        current_a=1000.0,
+        **{**c440, "speed_spread_kmh": 15.0},
+    )
+    cases = [
+        ("arcing", "c440-3kv", arcing, BASE_SPREAD_KMH, 501),
+        ("joule", "c440-3kv", joule, BASE_SPREAD_KMH, 502),
+        ("running_direction", "dutch-1.5kv", reverse, BASE_SPREAD_KMH, 503),
+        ("second_pantograph", "c440-3kv", second, BASE_SPREAD_KMH, 504),
+        ("speed_spread", "c440-3kv", spread, 0.0, 505),
+    ]
+    return [
+        Trial(hidden, preset, truth, twin_of(truth, hidden), base_spread, seed)
+        for hidden, preset, truth, base_spread, seed in cases
+    ]
+
+
+def removal_trial() -> Trial:
+    """A 10 kg mass on the Dutch line, left out of the candidates (issue 5 item 6)."""
+    truth = TruthSettings(
+        effects=("mechanical",),
+        speed_kmh=120.0,
+        speed_spread_kmh=BASE_SPREAD_KMH,
+        years=YEARS,
+        passes_per_month=2000.0,
+        current_a=1000.0,
+        point_masses=(REMOVAL_MASS,),
+    )
+    return Trial(
+        "concentrated_mass",
+        "dutch-1.5kv",
+        truth,
+        twin_of(truth, "concentrated_mass"),
+        BASE_SPREAD_KMH,
+        507,
+        candidates=catalogue_without("concentrated_mass"),
+    )
+
+
+def null_trials(seeds: Sequence[int]) -> list[Trial]:
+    """Truth = base model (mechanical wear on the Dutch line at 120 ± 3 km/h, 1000 A)."""
+    truth = TruthSettings(
+        effects=("mechanical",),
+        speed_kmh=120.0,
+        speed_spread_kmh=BASE_SPREAD_KMH,
+        years=YEARS,
+        passes_per_month=2000.0,
+        current_a=1000.0,
+    )
+    return [Trial("", "dutch-1.5kv", truth, None, BASE_SPREAD_KMH, seed) for seed in seeds]
