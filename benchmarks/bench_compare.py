@@ -3,8 +3,10 @@
 Runs the command on ``data/example/thickness.csv`` (600 m, 4 campaigns) with
 ``--preset dutch-1.5kv --speed-kmh 120``, 100 passes a day and 400 A, so that every
 effect of the catalogue is tried (3 intervals × (1 base speed + 2 spread speeds + 1
-two-pantograph run + 1 reversed run) = 15 simulations on two processes), and prints
-the wall time against the target of 3 minutes, the baseline and best candidate.
+two-pantograph run + 1 reversed run) = 15 simulations on two processes, plus the
+``concentrated_mass`` search where the residual has a local feature: 3 intervals × up
+to 9 + 6 per round + 1 runs), and prints the wall time against the target of 3
+minutes, the baseline, every candidate and what the mass search kept.
 Run: ``python benchmarks/bench_compare.py [--workers N]``.
 """
 
@@ -61,7 +63,10 @@ def bench(workers: int) -> None:
         print(
             f"  {c['effect']:<20} RMSE {c['rmse_mm']:.4f} mm  ΔRMSE {c['delta_rmse_mm']:+.4f} mm"
             f"  ΔBIC {c['score']:+.1f}  significant {c['significant']}"
+            + (f"  searched {c['searched']}" if "searched" in c else "")
         )
+    for name, reason in diagnosis["not_tried"].items():
+        print(f"  {name:<20} not tried: {reason}")
 
 
 if __name__ == "__main__":

@@ -9,7 +9,7 @@ and the three criteria of issue 5. Then every candidate's ΔRMSE, two bootstrap 
 ΔBIC, and the wall time.
 
 Run: ``python benchmarks/bench_hidden_effects.py [--workers 2] [--null-seeds 5]
-[--only arcing,joule,removal,null]``.
+[--only arcing,joule,removal,mass,null]``.
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ import time
 from cwa.errors import InputError
 from cwa.trials import (
     TrialResult,
+    mass_trial,
     null_trials,
     removal_trial,
     run_trial,
@@ -104,6 +105,18 @@ def main(argv: list[str] | None = None) -> None:
     if not chosen or "removal" in chosen:
         trial = removal_trial()
         print_removal(run_trial(trial, args.workers), trial.truth.point_masses[0][0])
+    if not chosen or "mass" in chosen:
+        trial = mass_trial()
+        result = run_trial(trial, args.workers)
+        found = result.comparison.searched.get("concentrated_mass", {})
+        print(
+            f"mass ({trial.truth.point_masses[0][1]:g} kg at {trial.truth.point_masses[0][0]:g}"
+            f" m, concentrated_mass a candidate): rank {result.rank}, significant "
+            f"{', '.join(result.significant) or 'none'}; searched {found}; RMSE "
+            f"{result.rmse_before_mm:.4f} → {result.rmse_after_mm:.4f} mm, floor "
+            f"{result.floor_mm:.4f} | {result.seconds:.0f} s"
+        )
+        print_candidates(result)
     if args.null_seeds > 0 and (not chosen or "null" in chosen):
         total = tried = 0
         for trial in null_trials([601 + k for k in range(args.null_seeds)]):

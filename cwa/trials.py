@@ -357,6 +357,11 @@ def standard_trials() -> list[Trial]:
     ]
 
 
+def mass_trial() -> Trial:
+    """The removal trial's survey with ``concentrated_mass`` among the candidates."""
+    return dataclasses.replace(removal_trial(), candidates=None)
+
+
 def removal_trial() -> Trial:
     """A 10 kg mass on the Dutch line, left out of the candidates (issue 5 item 6)."""
     truth = TruthSettings(

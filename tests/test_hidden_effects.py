@@ -42,7 +42,7 @@ import functools
 
 import pytest
 
-from cwa.trials import null_trials, removal_trial, run_trial, standard_trials
+from cwa.trials import mass_trial, null_trials, removal_trial, run_trial, standard_trials
 
 pytestmark = pytest.mark.slow
 
@@ -136,3 +136,22 @@ def test_a_mass_left_out_of_the_catalogue_is_located_by_the_failures():
     assert distance(largest) <= 10.0, largest
     # and no other candidate claims it
     assert result.significant == (), _figures(result)
+
+
+def test_a_hidden_mass_is_found_by_the_search_when_it_is_a_candidate():
+    """The removal trial's survey, ``concentrated_mass`` now a candidate.
+
+    The search must find the mass (within a metre, the mass within a factor of two) and
+    rank it first. Its significance is not asserted: a mass changes ≈ 25 of the 1200
+    bins, so it lowers the held-out RMSE of the whole line by 0.016 mm against two
+    bootstrap SE of 0.029 mm (measured), although BIC improves by 800.
+    """
+    trial = mass_trial()
+    result = run_trial(trial)
+    ((mass_m, mass_kg),) = trial.truth.point_masses
+    found = result.comparison.searched["concentrated_mass"]
+    assert abs(found["position_m"] - mass_m) <= 1.0, found
+    assert 0.5 * mass_kg <= found["mass_kg"] <= 2.0 * mass_kg, found
+    assert result.rank == 1, _figures(result)
+    candidate = result.comparison.candidates[0]
+    assert candidate.verdict.delta_rmse_mm > 0 and candidate.verdict.delta_criterion < 0
