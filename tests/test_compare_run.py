@@ -282,3 +282,18 @@ def test_a_hidden_point_mass_is_found_by_the_search(tmp_path):
     assert candidate.verdict.significant
     entry = diagnosis_dict(result)["candidates"][0]
     assert entry["searched"] == {"position_m": 9.0, "mass_kg": 5.0}
+
+
+def test_summary_names_the_closest_candidate_when_none_is_significant(comparison):
+    best = comparison.candidates[0]
+    weak = dataclasses.replace(
+        best,
+        verdict=dataclasses.replace(
+            best.verdict, delta_rmse_mm=0.01, two_se_mm=0.03, significant=False
+        ),
+    )
+    quiet = dataclasses.replace(comparison, candidates=[weak])
+    lines = summary_lines(quiet)
+    assert any("no candidate effect" in line for line in lines)
+    (closest,) = [line for line in lines if "closest:" in line]
+    assert best.effect in closest and "0.0300 mm" in closest

@@ -830,16 +830,18 @@ def summary_lines(comparison: Comparison) -> list[str]:
     ]
     for previous, rung in zip(comparison.ladder[:-1], comparison.ladder[1:], strict=True):
         lines.append(explain_step(comparison, rung, previous))
+
+    def searched_words(name: str) -> str:
+        found = comparison.searched.get(name)
+        if not found:
+            return ""
+        return " (searched: " + ", ".join(f"{k} {v:g}" for k, v in found.items()) + ")"
+
     helpful = [c for c in comparison.candidates if c.verdict.significant]
     if helpful:
         best = helpful[0]
         effect = comparison.effects[best.effect]
-        found = comparison.searched.get(best.effect)
-        where = (
-            ""
-            if not found
-            else " (searched: " + ", ".join(f"{k} {v:g}" for k, v in found.items()) + ")"
-        )
+        where = searched_words(best.effect)
         lines.append(
             f"best candidate: adding {best.effect}{where} lowers the held-out RMSE from "
             f"{comparison.final.result.scores.rmse_mm:.4f} to {best.rmse_mm:.4f} mm "
@@ -850,6 +852,14 @@ def summary_lines(comparison: Comparison) -> list[str]:
             "no candidate effect lowers the held-out error significantly; the failures "
             "below stay unexplained (a new effect is yours to write: --effect-file)"
         )
+        closest = comparison.candidates[0] if comparison.candidates else None
+        if closest is not None and closest.verdict.delta_rmse_mm > 0:
+            # worth a look even so: a local effect moves the RMSE of the whole line little
+            lines.append(
+                f"  closest: {closest.effect}{searched_words(closest.effect)} lowers it from "
+                f"{comparison.final.result.scores.rmse_mm:.4f} to {closest.rmse_mm:.4f} mm, "
+                f"less than two bootstrap SE ({closest.verdict.two_se_mm:.4f} mm)"
+            )
     lines.append(f"{len(comparison.failures)} stretch(es) where the residual is significant")
     for seg in comparison.failures[:5]:
         lines.append(
