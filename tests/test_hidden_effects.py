@@ -18,10 +18,13 @@ that a fix shows as an XPASS:
 
 * ``arcing`` is ranked first but not significant and cuts the RMSE by 10 %: its loss
   sits in ≈ 10 bins (pits at the contact-loss spots after the supports, up to 3 mm a
-  year on the truth's 0.1 m profile), which the 0.5 m bin averages the comparison
-  simulates on make shallower, so the model's arc loss there is ≈ 3× too small and
-  distributed differently (correlation 0.5 with the truth's arc share); the block
-  bootstrap SE of the held-out RMSE is 0.046 mm;
+  year), and contact loss is a threshold effect, sensitive to the wire the model runs
+  on (the measured bins: averaged, rounded, aligned) as much as to speed and uplift.
+  The model's arc loss correlates only ≈ 0.5 with the truth's arc share; the steep
+  pits make the measurement error there twice the floor; the block bootstrap SE of
+  the held-out RMSE is 0.046 mm. Measured: with the truth's own speeds, uplift and
+  current in the model the cut is 23 %; evolving the truth on 0.5 m bins instead of
+  0.1 m, 17 %;
 * ``second_pantograph`` and ``speed_spread`` are ranked first and significant, but the
   heavy traffic that gives them a share of 3× the floor (they change each pass's wear
   by only 10–30 %) makes the wear pattern migrate downstream by 0.2–0.4 m a year;
@@ -53,7 +56,7 @@ _ALIGNMENT = (
     "(measurement error {:.1f}× the floor); RMSE cut {} % (see the module docstring)"
 )
 CUT_MISSES = {
-    "arcing": "arc loss in ≈ 10 pits the 0.5 m bins smooth: RMSE cut 10 % (module docstring)",
+    "arcing": "arc loss in ≈ 10 contact-loss pits the model places differently: cut 10 %",
     "second_pantograph": _ALIGNMENT.format(4.4, 15),
     "speed_spread": _ALIGNMENT.format(1.8, 20),
 }
