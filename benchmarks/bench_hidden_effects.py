@@ -8,6 +8,27 @@ adding it (% cut) and the floor, the RMSE against the noise-free truth before �
 and the three criteria of issue 5. Then every candidate's ΔRMSE, two bootstrap SE and
 ΔBIC, and the wall time.
 
+Measured on 2026-12-14 (2 workers, 434 s in all), held-out RMSE before → after adding
+the hidden effect, noise floor of the held-out pair, RMSE against the truth:
+
+* ``joule`` 3.4× floor, rank 1, significant: 0.154 → 0.054 mm (−65 %), floor 0.052;
+  truth 0.147 → 0.023 mm (−85 %). All criteria met.
+* ``running_direction`` 3.4×, rank 1, significant: 0.262 → 0.089 (−66 %), floor 0.079;
+  truth 0.255 → 0.076 (−70 %). All criteria met.
+* ``arcing`` 3.2×, rank 1, not significant (ΔRMSE 0.016 against 2 SE 0.092 mm):
+  0.158 → 0.141 (−10 %), floor 0.044; truth 0.173 → 0.152 (−12 %).
+* ``second_pantograph`` 3.7×, rank 1, significant: 0.406 → 0.347 (−15 %), floor 0.096
+  but a measurement error of 0.420 mm; truth 0.319 → 0.275 (−14 %).
+* ``speed_spread`` 3.7×, rank 1, significant: 0.173 → 0.139 (−20 %), floor 0.073,
+  measurement error 0.130; truth 0.192 → 0.148 (−23 %).
+* removal: 8 failures, the nearest 0.9 m from the 10 kg mass, the largest 5.4 m
+  downstream of it; no candidate significant. With ``concentrated_mass`` a candidate
+  the search keeps 313.0 m and 10 kg (truth 313.6 m, 10 kg), ranked first, not
+  significant (ΔRMSE 0.016 against 2 SE 0.029 mm, ΔBIC −801).
+* null: 0 significant of 25 candidate fits over five seeds; the measurement error is
+  1.2–2.1× the floor there (the heavy traffic's wear pattern migrates and the
+  alignment follows it, see ``tests/test_hidden_effects.py``).
+
 Run: ``python benchmarks/bench_hidden_effects.py [--workers 2] [--null-seeds 5]
 [--only arcing,joule,removal,mass,null]``.
 """
