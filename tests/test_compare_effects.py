@@ -195,6 +195,10 @@ def test_builtin_dynamic_effects_return_runs_that_pass_the_check():
         ([RunSettings(100.0), 1.0], "run 0 is not a .RunSettings, share. pair"),
         (((RunSettings(100.0), 0.5), (RunSettings(110.0), 0.4)), "sum to 0.9, not 1"),
         (((RunSettings(100.0), 0.5), (RunSettings(110.0), 0.5 + 2e-6)), "sum to 1.000002, not 1"),
+        (
+            ((RunSettings(100.0), 0.5), (RunSettings(100.0, n_pantographs=2), 0.5)),
+            "mix 1 and 2 pantographs",
+        ),
         ((({"speed_kmh": 100.0}, 1.0),), "run 0 has dict where cwa.sim.model.RunSettings"),
         (((100.0, 1.0),), "run 0 has float where"),
         (((RunSettings(100.0), "1"),), "share '1'"),

@@ -538,6 +538,14 @@ def check_dynamic_runs(name: str, runs: object) -> tuple[tuple[RunSettings, floa
     total = math.fsum(share for _, share in pairs)
     if abs(total - 1.0) > 1e-6:
         raise InputError(f"effect {name!r}: the shares of its runs sum to {total:.9g}, not 1")
+    # an interval's passes are counted per pantograph of the variant's runs
+    # (:func:`cwa.compare.run.interval_conditions`), so they must agree
+    counts = sorted({settings.n_pantographs for settings, _ in pairs})
+    if len(counts) > 1:
+        raise InputError(
+            f"effect {name!r}: its runs mix {' and '.join(map(str, counts))} pantographs; "
+            "split them into one effect per pantograph count"
+        )
     return tuple((settings, share / total) for settings, share in pairs)
 
 
