@@ -230,6 +230,9 @@ def test_a_survey_worn_by_the_model_itself_is_recovered_exactly(tmp_path):
     )
     result = compare_survey(series, case, ["mechanical"], candidates=())
     assert result.candidates == []
+    # the campaigns are where the model's forecast puts them: the check sees no gap
+    assert set(result.alignment_check_m) == {2021, 2022}
+    assert all(abs(gap) < 0.01 for gap in result.alignment_check_m.values())
     fit = result.final.result
     # NNLS on exact data: only floating-point round-off separates the fit from the truth
     assert fit.coefficients[0] == pytest.approx(c_true, rel=1e-9)

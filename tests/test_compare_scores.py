@@ -125,3 +125,24 @@ def test_noise_floor_needs_two_campaigns():
     series = _aligned(survey[survey["year"] == survey["year"].min()])
     with pytest.raises(InputError, match="two campaigns"):
         yearly_loss_noise_floor(series)
+
+
+def test_an_unseen_misalignment_adds_its_gradient_error_to_the_floor():
+    # A wire whose thickness falls linearly along the line (gradient g) and loses the
+    # same everywhere: a campaign off by δ that the alignment cannot see carries a loss
+    # error of δ·g in every bin (the loss itself has no gradient), so the alignment part
+    # of the floor must grow to exactly sqrt(base² + (δ·g)²).
+    x = np.arange(400) * 0.5
+    g = -0.004  # [mm/m]
+    first = 11.5 + g * x
+    series = align_series(
+        {2020: x, 2021: x},
+        {2020: first, 2021: first - 0.1},
+        {2020: first, 2021: first - 0.1},
+        max_shift_m=0.0,
+        sampling_interval_m=0.5,
+    )
+    base = yearly_loss_noise_floor(series).pairs[0]
+    moved = yearly_loss_noise_floor(series, relative_shift_m={2021: 0.3}).pairs[0]
+    assert moved.alignment_mm == pytest.approx(np.hypot(base.alignment_mm, 0.3 * abs(g)))
+    assert moved.total_mm > base.total_mm

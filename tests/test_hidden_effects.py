@@ -158,3 +158,22 @@ def test_a_hidden_mass_is_found_by_the_search_when_it_is_a_candidate():
     assert result.rank == 1, _figures(result)
     candidate = result.comparison.candidates[0]
     assert candidate.verdict.delta_rmse_mm > 0 and candidate.verdict.delta_criterion < 0
+
+
+def test_the_alignment_check_flags_the_migrating_pattern_of_heavy_traffic():
+    """On the second-pantograph survey the alignment followed the worn pattern.
+
+    Measured: the alignment put campaigns 2–4 0.19, 0.36 and 0.50 m short of where they
+    were; the base model's forecast lines each up 0.24–0.26 m further on than the one
+    before, and the floor with those offsets is 0.31 mm against a measurement error of
+    0.42 mm, where the survey's own floor says 0.10 mm.
+    """
+    result = _result("second_pantograph")
+    comparison = result.comparison
+    assert all(gap > 0.1 for gap in comparison.alignment_check_m.values())
+    assert sum("lines up" in note for note in comparison.warnings) == 3
+    checked = float(comparison.noise_with_alignment_check.pair_mm[-1])
+    error = result.measurement_error_mm
+    assert abs(checked - error) < abs(result.floor_mm - error)
+    # a lightly worn line gets no warning
+    assert not any("lines up" in note for note in _result("joule").comparison.warnings)

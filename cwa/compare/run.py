@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cwa.analysis.alignment import AlignedSeries
+from cwa.analysis.alignment import AlignedSeries, estimate_shift, resample_to_grid
 from cwa.compare.binarisation import OverlapScores, overlap_scores
 from cwa.compare.calibration import (
     Candidate,
@@ -243,6 +243,13 @@ class Comparison:
     searched : dict of str to dict
         The grid point each searched effect kept (``concentrated_mass``:
         ``position_m`` in survey coordinates and ``mass_kg``), by effect name.
+    alignment_check_m : dict of int to float
+        Offset of each later campaign against the base model's forecast of it [m]
+        (:func:`forecast_alignment_check`).
+    noise_with_alignment_check : NoiseFloor or None
+        The noise floor with those offsets as further misalignments: an upper estimate
+        where the worn pattern moves (the model's forecast may be biased too); ``noise``
+        stays the survey's own estimate and is what the scores use.
     """
 
     position_m: np.ndarray
@@ -264,6 +271,8 @@ class Comparison:
     effects: dict[str, object]
     warnings: list[str]
     searched: dict[str, dict] = dataclasses.field(default_factory=dict)
+    alignment_check_m: dict[int, float] = dataclasses.field(default_factory=dict)
+    noise_with_alignment_check: NoiseFloor | None = None
 
     @property
     def final(self) -> LadderRung:
@@ -533,6 +542,16 @@ def compare_survey(
         return interval_conditions(position, passes, initial[k], wire, by_settings[k], runs)
 
     base_intervals = [conditions(k, base_runs) for k in range(n_intervals)]
+    alignment_check = forecast_alignment_check(series, measured, base_intervals, wear_terms)
+    noise_checked = yearly_loss_noise_floor(series, relative_shift_m=alignment_check)
+    for year, gap in alignment_check.items():
+        if abs(gap) > ALIGNMENT_CHECK_M:
+            notes.append(
+                f"campaign {year}: the base model's forecast of it lines up {gap:+.2f} m from "
+                "where the alignment put it; the wear pattern may have moved along the wire "
+                "(heavy wear grows downstream) and the alignment followed it, an error the "
+                "noise floor does not include"
+            )
     signatures = {}
     for name, (effect, runs) in tried.items():
         if runs == ():
@@ -654,7 +673,54 @@ def compare_survey(
         effects={n: e for n, (e, _) in tried.items()},
         warnings=notes,
         searched=searched,
+        alignment_check_m=alignment_check,
+        noise_with_alignment_check=noise_checked,
     )
+
+
+#: Gap between the alignment and the model's forecast worth a warning [m]: a fifth of
+#: the 0.5 m bin, twice what the correlation alignment achieves on a lightly worn wire.
+ALIGNMENT_CHECK_M = 0.1
+
+
+def forecast_alignment_check(
+    series: AlignedSeries,
+    measured_mm: np.ndarray,
+    intervals: Sequence[IntervalConditions],
+    wear_terms: Sequence[Effect],
+) -> dict[int, float]:
+    """Where each later campaign lines up against the base model's forecast of it [m].
+
+    Campaigns are aligned by correlating thickness profiles (:mod:`cwa.analysis.
+    alignment`). Under heavy wear the worn pattern moves downstream from year to year
+    (a worn spot raises the force just after it), and the correlation follows the
+    pattern rather than the wire. The forecast of campaign k+1 is campaign k minus the
+    modelled loss of the interval (the base model's wear terms, scaled to the measured
+    mean loss); it carries the pattern's movement as the model sees it. The returned
+    offset (distance to add to campaign k+1's aligned positions to match the forecast)
+    is a check on the alignment, not a correction: a model missing an effect forecasts
+    a biased pattern too.
+
+    Returns
+    -------
+    dict of int to float
+        Offset [m] by campaign year (the second campaign on).
+    """
+    dx = float(series.sampling_interval_m)
+    out: dict[int, float] = {}
+    for k, interval in enumerate(intervals):
+        modelled = sum(np.asarray(e.loss_mm(interval), dtype=float) for e in wear_terms)
+        ok = np.isfinite(measured_mm[k]) & np.isfinite(modelled)
+        if ok.sum() < 10 or not np.nanmean(modelled[ok]) > 0:
+            continue
+        scale = float(np.mean(measured_mm[k][ok]) / np.mean(modelled[ok]))
+        forecast = series.avg_thickness_mm[k] - scale * modelled
+        year = int(series.years[k + 1])
+        position, avg, low = series.reported[year]
+        profile, _ = resample_to_grid(position, avg, low, series.position_m, dx)
+        gap, _ = estimate_shift(forecast, profile, dx, 4.0 * dx)
+        out[year] = float(gap)
+    return out
 
 
 def _search(
@@ -911,6 +977,12 @@ def diagnosis_dict(comparison: Comparison) -> dict:
             for c in comparison.candidates
         ],
         "not_tried": dict(comparison.not_tried),
+        "alignment_check_m": {str(y): float(v) for y, v in comparison.alignment_check_m.items()},
+        "noise_floor_with_alignment_check_mm": (
+            None
+            if comparison.noise_with_alignment_check is None
+            else float(comparison.noise_with_alignment_check.pair_mm[-1])
+        ),
         "unexplained": not any(c.verdict.significant for c in comparison.candidates),
         "failures": [
             {

@@ -46,6 +46,7 @@ tests/test_compare_scores.py); rounding alone would give
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -280,6 +281,7 @@ def yearly_loss_noise_floor(
     series: AlignedSeries,
     resolution_mm: float = SURVEY_RESOLUTION_MM,
     shift_uncertainty_m: float | None = None,
+    relative_shift_m: Mapping[int, float] | None = None,
 ) -> NoiseFloor:
     """Noise floor of the yearly average-thickness loss of an aligned survey.
 
@@ -297,6 +299,10 @@ def yearly_loss_noise_floor(
     shift_uncertainty_m : float, optional
         Residual uncertainty of each estimated campaign offset [m]; default a tenth of
         the bin length.
+    relative_shift_m : mapping of int to float, optional
+        A further misalignment of each campaign against the one before [m], by the
+        later campaign's year (e.g. :func:`cwa.compare.run.forecast_alignment_check`);
+        it and its sum since the reference add to the alignment part of the pairs.
 
     Returns
     -------
@@ -353,6 +359,16 @@ def yearly_loss_noise_floor(
         gradient = np.where(np.isfinite(gradient), gradient, 0.0)
         n_shifted = sum(y != series.reference_year for y in (y0, y1))
         alignment_var = gradient**2 * sigma_shift**2 * n_shifted
+        if relative_shift_m:
+            # misalignments the shift estimate cannot see (the worn pattern moving along
+            # the wire): campaign y1 off by δ against y0 and by Δ = Σ δ against the
+            # reference grid. The loss error is δ·dT_k/dx + Δ·dD_k/dx, D_k the pair's
+            # own loss (the two profiles differ by it, so their gradients do too).
+            delta = float(relative_shift_m.get(y1, 0.0))
+            total = sum(float(relative_shift_m.get(y, 0.0)) for y in years[1 : k + 2])
+            loss_gradient = np.gradient(np.where(measured, losses[k], 0.0), dx)
+            unseen = delta * gradient + total * loss_gradient
+            alignment_var = alignment_var + unseen**2
         coherent = np.where(measured, np.sqrt(resampling_var + alignment_var), np.nan)
         pairs.append(
             PairNoise(
