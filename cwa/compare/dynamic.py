@@ -225,10 +225,16 @@ SEARCH_MIN_CONTRAST = 10.0
 
 
 def is_searched(effect: object) -> bool:
-    """Whether an effect searches parameters of the simulation (has ``search_grid``)."""
+    """Whether an effect searches parameters of the simulation.
+
+    A searched effect has ``search_grid(residual_mm, position_m)`` (first points),
+    ``refine_grid(point, bin_m)`` (neighbours of a point), ``variant_runs(settings,
+    model_position_m, value)`` (the runs of a point) and ``describe(point)`` (its
+    parameters by name), as :class:`ConcentratedMass`.
+    """
     return all(
         callable(getattr(effect, method, None))
-        for method in ("search_grid", "refine_grid", "variant_runs")
+        for method in ("search_grid", "refine_grid", "variant_runs", "describe")
     )
 
 
@@ -339,6 +345,10 @@ class ConcentratedMass:
         moves = tuple((x_m + f * bin_m, mass_kg) for f in (-1.0, -0.5, 0.5, 1.0))
         masses = tuple((x_m, m) for m in (0.5 * mass_kg, 2.0 * mass_kg) if low <= m <= high)
         return moves + masses
+
+    def describe(self, point) -> dict[str, float]:
+        """The searched parameters of a point, by name (survey position [m], mass [kg])."""
+        return {"position_m": float(point[0]), "mass_kg": float(point[1])}
 
     def variant_runs(
         self, settings: RunSettings, model_position_m: float, mass_kg: float

@@ -743,9 +743,11 @@ def _search(
     """Search the grid of every searched effect; keep the point with the lowest training BIC.
 
     The grid comes from the training residual of the ``reference`` model (the chosen
-    effects without the searched ones): what the model misses is where to look. Each
-    grid point's signature is the change of the wear-term loss at the nominal speed
-    when its variant is simulated (:func:`cwa.compare.dynamic.dynamic_signature_mm`).
+    effects without the searched ones): what the model misses is where to look. During
+    the search a point's signature is the change of the wear-term loss when its variant
+    runs at the nominal speed instead of the nominal run
+    (:func:`cwa.compare.dynamic.dynamic_signature_mm`); the point kept is simulated at
+    every speed of the traffic for the final signature, against the base runs.
     """
     n_intervals = measured.shape[0]
     nominal = base_runs[len(base_runs) // 2][0]
@@ -761,8 +763,8 @@ def _search(
     dx = float(np.median(np.diff(position))) if position.size > 1 else 1.0
     done = [0]
 
-    def simulate_points(points, runs_of):
-        """Signatures of grid points; their runs are simulated on every wire first."""
+    def simulate_points(points, runs_of, reference_runs):
+        """Signatures of grid points against ``reference_runs``; runs simulated first."""
         plan = [(point, runs_of(point)) for point in points]
         new = [s for _, runs in plan for s, _ in runs if s not in by_settings[0]]
         new = list(dict.fromkeys(new))
@@ -781,19 +783,13 @@ def _search(
             signature = np.stack(
                 [
                     dynamic_signature_mm(
-                        conditions(k, runs_reference(runs)), conditions(k, runs), wear_terms
+                        conditions(k, reference_runs), conditions(k, runs), wear_terms
                     )
                     for k in range(n_intervals)
                 ]
             )
             out.append((point, signature))
         return out
-
-    def runs_reference(runs):
-        # the same speeds without the searched change
-        return tuple(
-            (dataclasses.replace(s, added_cw_masses=nominal.added_cw_masses), w) for s, w in runs
-        )
 
     def training_bic(name, signature):
         names = (*reference, name)
@@ -819,10 +815,13 @@ def _search(
         if not coarse:
             not_tried[name] = "the training residual has no local feature for it to explain"
             continue
-        tried = simulate_points(coarse, at_nominal(effect))
+        at_one_speed = ((nominal, 1.0),)
+        tried = simulate_points(coarse, at_nominal(effect), at_one_speed)
         best = min(tried, key=lambda item: training_bic(name, item[1]))
         for _ in range(int(getattr(effect, "rounds", 1))):
-            near = simulate_points(effect.refine_grid(best[0], dx), at_nominal(effect))
+            near = simulate_points(
+                effect.refine_grid(best[0], dx), at_nominal(effect), at_one_speed
+            )
             better = min([best, *near], key=lambda item: training_bic(name, item[1]))
             if better[0] == best[0]:
                 break
@@ -837,8 +836,8 @@ def _search(
                 for r, share in effect.variant_runs(s, at, point[1])
             )
 
-        ((_, signature),) = simulate_points([point], every_speed)
-        kept[name] = {"position_m": float(point[0]), "mass_kg": float(point[1])}
+        ((_, signature),) = simulate_points([point], every_speed, tuple(base_runs))
+        kept[name] = effect.describe(point)
         found[name] = signature
     return kept, found
 
