@@ -3,7 +3,8 @@
 A *truth model* is the wear-evolution loop (:func:`cwa.wear.evolution.evolve_wear`)
 run with a chosen set of wear terms (names from the effect catalogue,
 :func:`cwa.compare.effects.builtin_effects`) and optional dynamic truths: a second
-pantograph and a share of the traffic running toward decreasing position. Its
+pantograph, a share of the traffic running toward decreasing position and concentrated
+masses on the contact wire (``point_masses``, at survey positions). Its
 noise-free thickness after every year of traffic is binned like a measuring coach does
 and given the artefacts of a real survey, as the bundled example does
 (:mod:`cwa.example_data`, REFERENCE.md §1): bins of 0.5 m with the bin average and the

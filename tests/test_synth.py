@@ -320,6 +320,9 @@ def test_cli_same_seed_same_files_other_seed_other_survey(tiny, tmp_path, capsys
         ({"--current-a": "-10"}, "--current-a"),
         ({"--years": "0"}, "--years"),
         ({"--truth-reverse-share": "2"}, "reverse share"),
+        ({"--truth-point-mass": "5"}, "expected POSITION_M:MASS_KG"),
+        ({"--truth-point-mass": "5:-2"}, "mass_kg must be a positive number"),
+        ({"--truth-point-mass": "500:5"}, "lies outside the survey"),
     ],
 )
 def test_cli_bad_input_exit_2_one_line_no_output(tiny, tmp_path, capsys, change, message):
