@@ -244,13 +244,13 @@ class ConcentratedMass:
 
     The search (run by :func:`cwa.compare.run.compare_survey`): the window of
     :data:`SEARCH_WINDOW_M` where the training residual of the model without the mass
-    has the most energy (if it stands out by :data:`SEARCH_MIN_CONTRAST` against the
-    median window on a survey of at least four windows; otherwise the effect is not
-    tried), positions across it every
-    :data:`SEARCH_STEP_M` with :data:`SEARCH_START_MASS_KG` (:meth:`search_grid`); then
-    a local search from the best point (:meth:`refine_grid`: half a bin and a bin
-    either side, half and twice the mass) until the best point stays, at most
-    :data:`SEARCH_ROUNDS` rounds.
+    has the most energy, positions across it every :data:`SEARCH_STEP_M` with
+    :data:`SEARCH_START_MASS_KG` (:meth:`search_grid`); then a local search from the
+    best point (:meth:`refine_grid`: half a bin and a bin either side, half and twice
+    the mass) until the best point stays, at most :data:`SEARCH_ROUNDS` rounds. On a
+    survey of at least four windows the window must stand out, its energy
+    :data:`SEARCH_MIN_CONTRAST` times the median window's; otherwise the effect is not
+    tried.
 
     Attributes
     ----------
@@ -262,6 +262,8 @@ class ConcentratedMass:
         Energy of the window against the median window needed to search [-].
     mass_range_kg : (float, float)
         Masses the local search may reach [kg].
+    rounds : int
+        Rounds of the local search at most.
     """
 
     start_mass_kg: float = SEARCH_START_MASS_KG
