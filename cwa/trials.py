@@ -73,8 +73,6 @@ class Trial:
     base_spread_kmh : float
         Speed spread of the base model [km/h] (0: one speed).
     seed : int
-    static_force_factor : float
-        Factor on the preset pantograph's static force, in the truth and the model [-].
     candidates : tuple of str or None
         Effects tried; None for the whole catalogue but the base model's.
     """
@@ -85,7 +83,6 @@ class Trial:
     twin: TruthSettings | None
     base_spread_kmh: float
     seed: int
-    static_force_factor: float = 1.0
     candidates: tuple[str, ...] | None = None
 
 
@@ -179,12 +176,13 @@ class TrialResult:
 
 def _synth(trial: Trial, truth: TruthSettings, workers: int) -> SyntheticSurvey:
     preset = get_preset(trial.preset)
-    pantograph = dataclasses.replace(
-        preset.pantograph,
-        static_force_n=preset.pantograph.static_force_n * trial.static_force_factor,
-    )
     return synthesize_survey(
-        preset.catenary, pantograph, preset.settings(), truth, seed=trial.seed, max_workers=workers
+        preset.catenary,
+        preset.pantograph,
+        preset.settings(),
+        truth,
+        seed=trial.seed,
+        max_workers=workers,
     )
 
 
@@ -215,13 +213,9 @@ def truth_on_series(made: SyntheticSurvey, series: AlignedSeries) -> np.ndarray:
 def compare_case(trial: Trial) -> CompareCase:
     """The base model a user would set up for the trial's line and traffic."""
     preset = get_preset(trial.preset)
-    pantograph = dataclasses.replace(
-        preset.pantograph,
-        static_force_n=preset.pantograph.static_force_n * trial.static_force_factor,
-    )
     return CompareCase(
         catenary=preset.catenary,
-        pantograph=pantograph,
+        pantograph=preset.pantograph,
         run_settings=preset.settings(),
         speeds=speed_spread(trial.truth.speed_kmh, trial.base_spread_kmh),
         passes_per_year=12.0 * trial.truth.passes_per_month,
@@ -286,6 +280,18 @@ def catalogue_without(*names: str) -> tuple[str, ...]:
 REMOVAL_MASS = (313.6, 10.0)
 
 
+#: The Dutch line's base truth: mechanical wear at 120 ± 3 km/h, 1000 A, 2000 passes
+#: a month (≈ 0.8 mm a year).
+DUTCH_BASE = dict(
+    effects=("mechanical",),
+    speed_kmh=120.0,
+    speed_spread_kmh=BASE_SPREAD_KMH,
+    years=YEARS,
+    passes_per_month=2000.0,
+    current_a=1000.0,
+)
+
+
 def standard_trials() -> list[Trial]:
     """The five hidden-effect scenarios of issue 5 item 6.
 
@@ -322,15 +328,7 @@ def standard_trials() -> list[Trial]:
     joule = TruthSettings(
         effects=("mechanical", "joule"), passes_per_month=6000.0, current_a=4000.0, **c440
     )
-    reverse = TruthSettings(
-        effects=("mechanical",),
-        speed_kmh=120.0,
-        speed_spread_kmh=BASE_SPREAD_KMH,
-        years=YEARS,
-        passes_per_month=2300.0,
-        current_a=1000.0,
-        reverse_share=0.5,
-    )
+    reverse = TruthSettings(**{**DUTCH_BASE, "passes_per_month": 2300.0}, reverse_share=0.5)
     second = TruthSettings(
         effects=("mechanical",),
         passes_per_month=28000.0,
@@ -364,15 +362,7 @@ def mass_trial() -> Trial:
 
 def removal_trial() -> Trial:
     """A 10 kg mass on the Dutch line, left out of the candidates (issue 5 item 6)."""
-    truth = TruthSettings(
-        effects=("mechanical",),
-        speed_kmh=120.0,
-        speed_spread_kmh=BASE_SPREAD_KMH,
-        years=YEARS,
-        passes_per_month=2000.0,
-        current_a=1000.0,
-        point_masses=(REMOVAL_MASS,),
-    )
+    truth = TruthSettings(**DUTCH_BASE, point_masses=(REMOVAL_MASS,))
     return Trial(
         "concentrated_mass",
         "dutch-1.5kv",
@@ -385,13 +375,6 @@ def removal_trial() -> Trial:
 
 
 def null_trials(seeds: Sequence[int]) -> list[Trial]:
-    """Truth = base model (mechanical wear on the Dutch line at 120 ± 3 km/h, 1000 A)."""
-    truth = TruthSettings(
-        effects=("mechanical",),
-        speed_kmh=120.0,
-        speed_spread_kmh=BASE_SPREAD_KMH,
-        years=YEARS,
-        passes_per_month=2000.0,
-        current_a=1000.0,
-    )
+    """Truth = base model (:data:`DUTCH_BASE`)."""
+    truth = TruthSettings(**DUTCH_BASE)
     return [Trial("", "dutch-1.5kv", truth, None, BASE_SPREAD_KMH, seed) for seed in seeds]

@@ -194,6 +194,26 @@ def test_wear_offset_holds_the_ends_and_bridges_gaps():
     assert offset.offset_mm[-1] == 0.0
 
 
+def _in_place(x, thickness) -> AlignedSeries:
+    """Campaigns already on one grid, a year apart from 2020 (no alignment)."""
+    years = np.arange(2020, 2020 + len(thickness))
+    avg = np.array(thickness)
+    return AlignedSeries(
+        section="S",
+        wire="W",
+        position_m=x,
+        years=years,
+        epoch_years=years.astype(float),
+        avg_thickness_mm=avg,
+        min_thickness_mm=avg - 0.05,
+        shift_m={int(y): 0.0 for y in years},
+        correlation={int(y): 1.0 for y in years},
+        reference_year=2020,
+        sampling_interval_m=0.5,
+        reported={int(y): (x, a, a - 0.05) for y, a in zip(years, avg, strict=True)},
+    )
+
+
 def test_a_survey_worn_by_the_model_itself_is_recovered_exactly(tmp_path):
     # Truth: each year the wire loses c × the mechanical loss simulated on that year's
     # wire. No rounding and no noise, so the held-out fit must find c and leave no error;
@@ -212,22 +232,7 @@ def test_a_survey_worn_by_the_model_itself_is_recovered_exactly(tmp_path):
         thickness.append(thickness[-1] - c_true * catalogue["mechanical"].loss_mm(interval))
     # the campaigns are in place by construction: no alignment, whose correlation would
     # take the wear's change of the profile's shape for small offsets
-    years = np.arange(2020, 2020 + len(thickness))
-    avg = np.array(thickness)
-    series = AlignedSeries(
-        section="S",
-        wire="W",
-        position_m=x,
-        years=years,
-        epoch_years=years.astype(float),
-        avg_thickness_mm=avg,
-        min_thickness_mm=avg - 0.05,
-        shift_m={int(y): 0.0 for y in years},
-        correlation={int(y): 1.0 for y in years},
-        reference_year=2020,
-        sampling_interval_m=0.5,
-        reported={int(y): (x, a, a - 0.05) for y, a in zip(years, avg, strict=True)},
-    )
+    series = _in_place(x, thickness)
     result = compare_survey(series, case, ["mechanical"], candidates=())
     assert result.candidates == []
     # the campaigns are where the model's forecast puts them: the check sees no gap
@@ -261,22 +266,7 @@ def test_a_hidden_point_mass_is_found_by_the_search(tmp_path):
             x, case.passes_per_year, loss, wire, outcomes, [(heavy, 1.0)]
         )
         thickness.append(thickness[-1] - c_true * catalogue["mechanical"].loss_mm(interval))
-    years = np.arange(2020, 2020 + len(thickness))
-    avg = np.array(thickness)
-    series = AlignedSeries(
-        section="S",
-        wire="W",
-        position_m=x,
-        years=years,
-        epoch_years=years.astype(float),
-        avg_thickness_mm=avg,
-        min_thickness_mm=avg - 0.05,
-        shift_m={int(y): 0.0 for y in years},
-        correlation={int(y): 1.0 for y in years},
-        reference_year=2020,
-        sampling_interval_m=0.5,
-        reported={int(y): (x, a, a - 0.05) for y, a in zip(years, avg, strict=True)},
-    )
+    series = _in_place(x, thickness)
     result = compare_survey(series, case, ["mechanical"], candidates=("concentrated_mass",))
     assert result.searched["concentrated_mass"] == {"position_m": 9.0, "mass_kg": 5.0}
     (candidate,) = result.candidates
