@@ -7,6 +7,7 @@ import pytest
 
 from cwa.analysis.alignment import align_survey, resample_to_grid
 from cwa.analysis.statistics import box_statistics, trend, yearly_statistics
+from cwa.errors import InputError
 from cwa.example_data import make_example_survey
 
 
@@ -36,6 +37,30 @@ def test_offsets_against_another_reference_year():
     # Relative to 2023: shift(year) - shift(2023).
     for year, s in truth.shift_m.items():
         assert series.shift_m[year] == pytest.approx(s - truth.shift_m[2023], abs=0.25)
+
+
+def test_known_offsets_are_used_as_given():
+    # Offsets known beforehand (support markers, a synthetic truth) place the campaigns
+    # exactly; the correlation at them is that of the estimate, which lands within a
+    # fraction of a bin of them.
+    shifts = (0.0, 1.0, -1.5, 0.5)
+    df, truth = make_example_survey(seed=4, shifts_m=shifts)
+    estimated = align_survey(_tidy(df))[0]
+    known = {y: s + 0.01 for y, s in truth.shift_m.items() if s != 0.0}
+    given = align_survey(_tidy(df), known_shift_m=known)[0]
+    for year, s in known.items():
+        assert given.shift_m[year] == s
+        assert given.correlation[year] == pytest.approx(estimated.correlation[year], abs=0.05)
+    # a wrong offset correlates worse than the right one
+    off = align_survey(_tidy(df), known_shift_m={2022: truth.shift_m[2022] + 2.0})[0]
+    assert off.correlation[2022] < given.correlation[2022] - 0.3
+
+
+@pytest.mark.parametrize("known", [{2021: 0.5}, {2030: 0.0}, {2022: float("nan")}])
+def test_bad_known_offsets_are_refused(known):
+    df, _ = make_example_survey(seed=4)
+    with pytest.raises(InputError):
+        align_survey(_tidy(df), known_shift_m=known)
 
 
 def test_aligned_profiles_match_truth():

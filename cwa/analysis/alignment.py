@@ -15,6 +15,7 @@ minimum of the old bins it overlaps, so a thin spot is never diluted by resampli
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -154,6 +155,20 @@ def _detrended(values: np.ndarray, sampling_interval_m: float) -> np.ndarray:
     return out
 
 
+def _correlation_at_zero_lag(
+    reference_mm: np.ndarray, other_mm: np.ndarray, sampling_interval_m: float
+) -> float:
+    """Normalised correlation of two detrended profiles on one grid, as they lie."""
+    ref = _detrended(reference_mm, sampling_interval_m)
+    oth = _detrended(other_mm, sampling_interval_m)
+    both = np.isfinite(ref) & np.isfinite(oth)
+    if both.sum() < 3:
+        return float("nan")
+    a, b = ref[both], oth[both]
+    norm = np.sqrt(np.sum(a * a) * np.sum(b * b))
+    return float(np.sum(a * b) / norm) if norm > 0 else float("nan")
+
+
 def estimate_shift(
     reference_mm: np.ndarray,
     other_mm: np.ndarray,
@@ -214,6 +229,7 @@ def align_series(
     wire: str = "1",
     max_shift_m: float = DEFAULT_MAX_SHIFT_M,
     sampling_interval_m: float | None = None,
+    known_shift_m: Mapping[int, float] | None = None,
 ) -> AlignedSeries:
     """Estimate each campaign's offset and resample all campaigns onto one grid.
 
@@ -232,6 +248,11 @@ def align_series(
         Largest offset searched [m].
     sampling_interval_m : float, optional
         Bin length [m]; by default the median spacing of the reported positions.
+    known_shift_m : mapping of int to float, optional
+        Offsets [m] already known for some campaigns (e.g. from support positions the
+        measuring car logged, or a synthetic survey's truth), in the convention of
+        ``shift_m``; those campaigns are placed with them instead of estimated. Their
+        ``correlation`` is the normalised correlation at the given offset.
 
     Returns
     -------
@@ -264,6 +285,12 @@ def align_series(
     ref_profile, _ = resample_to_grid(
         ref_pos, profile(ref_year), min_by_year[ref_year], ref_grid, dx
     )
+    known = {int(y): float(v) for y, v in (known_shift_m or {}).items()}
+    for y, v in known.items():
+        if y not in positions_by_year or not np.isfinite(v):
+            raise InputError(f"known offset for {y}: {v} m must be finite, for a surveyed year")
+        if y == ref_year and v != 0.0:
+            raise InputError(f"the reference year {y} has offset 0 m by definition, not {v} m")
     shift: dict[int, float] = {}
     corr: dict[int, float] = {}
     for y in years:
@@ -272,6 +299,11 @@ def align_series(
             shift[y], corr[y] = 0.0, 1.0
             continue
         pos = positions_by_year[y]
+        if y in known:
+            shift[y] = known[y]
+            prof, _ = resample_to_grid(pos + shift[y], profile(y), min_by_year[y], ref_grid, dx)
+            corr[y] = _correlation_at_zero_lag(ref_profile, prof, dx)
+            continue
         prof, _ = resample_to_grid(pos, profile(y), min_by_year[y], ref_grid, dx)
         shift[y], corr[y] = estimate_shift(ref_profile, prof, dx, max_shift_m)
         # Refine once on the shifted grid: resampling at the coarse offset removes
@@ -315,7 +347,10 @@ def align_series(
 
 
 def align_survey(
-    survey, reference_year: int | None = None, max_shift_m: float = DEFAULT_MAX_SHIFT_M
+    survey,
+    reference_year: int | None = None,
+    max_shift_m: float = DEFAULT_MAX_SHIFT_M,
+    known_shift_m: Mapping[int, float] | None = None,
 ) -> list[AlignedSeries]:
     """Align every (section, wire) series of a survey table.
 
@@ -327,6 +362,9 @@ def align_survey(
         Reference campaign (default: the first year of each series).
     max_shift_m : float
         Largest offset searched [m].
+    known_shift_m : mapping of int to float, optional
+        Offsets [m] known per campaign year, used for every series
+        (see :func:`align_series`).
 
     Returns
     -------
@@ -343,5 +381,17 @@ def align_survey(
             mn[y] = g["min_thickness_mm"].to_numpy(dtype=float)
             epoch[y] = float(g["epoch_year"].mean())
         ref = reference_year if reference_year is not None and reference_year in pos else None
-        out.append(align_series(pos, avg, mn, epoch, ref, str(section), str(wire), max_shift_m))
+        out.append(
+            align_series(
+                pos,
+                avg,
+                mn,
+                epoch,
+                ref,
+                str(section),
+                str(wire),
+                max_shift_m,
+                known_shift_m=known_shift_m,
+            )
+        )
     return out
