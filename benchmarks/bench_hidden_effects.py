@@ -21,6 +21,11 @@ the hidden effect, noise floor of the held-out pair, RMSE against the truth:
   but a measurement error of 0.420 mm; truth 0.319 → 0.275 (−14 %).
 * ``speed_spread`` 3.7×, rank 1, significant: 0.173 → 0.139 (−20 %), floor 0.073,
   measurement error 0.130; truth 0.192 → 0.148 (−23 %).
+* ``--truth-offsets`` (the campaigns placed with the synthesis's own offsets): joule,
+  running_direction and arcing hardly change (−67 %, −66 %, −7 %); second_pantograph
+  0.259 → 0.185 (−29 %), measurement error 0.064; speed_spread 0.147 → 0.099
+  (−32 %), measurement error 0.044. So perfect alignment removes the measurement
+  error but not the model's miss (172 s for the five trials run both ways).
 * removal: 8 failures, the nearest 0.9 m from the 10 kg mass, the largest 5.4 m
   downstream of it; no candidate significant. With ``concentrated_mass`` a candidate
   the search keeps 313.0 m and 10 kg (truth 313.6 m, 10 kg), ranked first, not
@@ -30,7 +35,7 @@ the hidden effect, noise floor of the held-out pair, RMSE against the truth:
   alignment follows it, see ``tests/test_hidden_effects.py``).
 
 Run: ``python benchmarks/bench_hidden_effects.py [--workers 2] [--null-seeds 5]
-[--only arcing,joule,removal,mass,null]``.
+[--only arcing,joule,removal,mass,null] [--truth-offsets]``.
 """
 
 from __future__ import annotations
@@ -113,6 +118,12 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--workers", type=int, default=2, help="simulation processes")
     parser.add_argument("--null-seeds", type=int, default=5, help="seeds of the null trials")
     parser.add_argument("--only", default="", help="comma-separated trials to run")
+    parser.add_argument(
+        "--truth-offsets",
+        action="store_true",
+        help="also rerun every hidden-effect trial aligned with the synthesis's own campaign "
+        "offsets (what perfect alignment would give)",
+    )
     args = parser.parse_args(argv)
     chosen = [n for n in args.only.split(",") if n]
     start = time.perf_counter()
@@ -120,6 +131,9 @@ def main(argv: list[str] | None = None) -> None:
         if not chosen or trial.hidden in chosen:
             try:
                 print_hidden(run_trial(trial, args.workers))
+                if args.truth_offsets:
+                    print("  with the truth's campaign offsets:", end=" ")
+                    print_hidden(run_trial(trial, args.workers, truth_offsets=True))
             except InputError as exc:
                 # one scenario the library refuses must not hide the figures of the others
                 print(f"{trial.hidden:<18} FAILED: {exc}")

@@ -186,11 +186,19 @@ def _synth(trial: Trial, truth: TruthSettings, workers: int) -> SyntheticSurvey:
     )
 
 
-def aligned_survey(made: SyntheticSurvey, directory: Path) -> AlignedSeries:
-    """The synthetic survey aligned as a user's would be: written, read, aligned."""
+def aligned_survey(
+    made: SyntheticSurvey, directory: Path, truth_offsets: bool = False
+) -> AlignedSeries:
+    """The synthetic survey aligned as a user's would be: written, read, aligned.
+
+    With ``truth_offsets`` the campaigns are placed with the offsets the synthesis
+    applied (perfect alignment) instead of estimated ones: a diagnostic that separates
+    what the alignment costs from what the model misses.
+    """
     path = directory / "survey.csv"
     made.survey.to_csv(path, index=False)
-    (series,) = align_survey(read_survey(path))
+    known = made.truth.shift_m if truth_offsets else None
+    (series,) = align_survey(read_survey(path), known_shift_m=known)
     return series
 
 
@@ -224,8 +232,14 @@ def compare_case(trial: Trial) -> CompareCase:
     )
 
 
-def run_trial(trial: Trial, workers: int = 2, directory: Path | None = None) -> TrialResult:
-    """Synthesise, align, compare and score one trial."""
+def run_trial(
+    trial: Trial, workers: int = 2, directory: Path | None = None, truth_offsets: bool = False
+) -> TrialResult:
+    """Synthesise, align, compare and score one trial.
+
+    ``truth_offsets`` aligns with the synthesis's own campaign offsets
+    (:func:`aligned_survey`); the issue's criteria apply to the default, estimated ones.
+    """
     start = time.perf_counter()
     made = _synth(trial, trial.truth, workers)
     share = float("nan")
@@ -236,7 +250,7 @@ def run_trial(trial: Trial, workers: int = 2, directory: Path | None = None) -> 
         )
         share = float(np.sqrt(np.mean(difference**2)))
     with tempfile.TemporaryDirectory(dir=directory) as tmp:
-        series = aligned_survey(made, Path(tmp))
+        series = aligned_survey(made, Path(tmp), truth_offsets)
     comparison = compare_survey(
         series,
         compare_case(trial),

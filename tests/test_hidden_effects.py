@@ -30,7 +30,15 @@ that a fix shows as an XPASS:
   by only 10–30 %) makes the wear pattern migrate downstream by 0.2–0.4 m a year;
   the correlation alignment follows the pattern rather than the wire, so the measured
   loss carries an error of 1.8× (spread) and 4.4× (second pantograph) the noise floor
-  and the cuts are 20 % and 15 %.
+  and the cuts are 20 % and 15 %. The alignment is not the whole story: aligned with
+  the synthesis's own offsets (``run_trial(..., truth_offsets=True)``, measurement
+  error then 0.6× and 0.6× the floor) the cuts are still only 29 % and 32 % (truth
+  28 % and 33 %). The model itself misses at this wear: in experiments outside the
+  suite, drawing seven truth speeds instead of three raised the perfectly aligned
+  second-pantograph cut to 42 %, giving the model the truth's exact speeds too to
+  45 %, and running it on the noise-free truth state as well to 58 %; what is left
+  is the truth's 0.1 m wire against the model's 0.5 m bins, at 220 km/h where the
+  trailing pantograph's force is sensitive to both.
 
 With no hidden effect, at most one candidate in total is significant over five seeds.
 With a concentrated mass hidden and left out of the candidates, the failure list
@@ -53,12 +61,13 @@ STANDARD = {t.hidden: t for t in standard_trials()}
 
 _ALIGNMENT = (
     "heavy traffic: the wear pattern migrates downstream and the alignment follows it "
-    "(measurement error {:.1f}× the floor); RMSE cut {} % (see the module docstring)"
+    "(measurement error {:.1f}× the floor); RMSE cut {} %, {} % with perfect alignment "
+    "(see the module docstring)"
 )
 CUT_MISSES = {
     "arcing": "arc loss in ≈ 10 contact-loss pits the model places differently: cut 10 %",
-    "second_pantograph": _ALIGNMENT.format(4.4, 15),
-    "speed_spread": _ALIGNMENT.format(1.8, 20),
+    "second_pantograph": _ALIGNMENT.format(4.4, 15, 29),
+    "speed_spread": _ALIGNMENT.format(1.8, 20, 32),
 }
 SIGNIFICANCE_MISSES = {
     "arcing": "ranked first, ΔRMSE 0.016 mm against two bootstrap SE of 0.092 mm",
