@@ -5,7 +5,9 @@ Prints the wall time of one c440-3kv simulation (200 km/h, one core) and of the
 simulations, the speeds of an interval on two processes; target < 5 minutes). Unless
 ``--timing-only``, it then runs the other 36-month cases of wear-model-bucca §5
 (6-month steps; low and high installation irregularity, :mod:`cwa.wear.irregularity`)
-and prints each effect next to the seed's. About 4 minutes on two cores.
+and prints each effect next to the seed's, after a table of why the sections wear as
+they do (one pass on a new wire: force, contact loss and each term's wear under
+suspension, at midspan and over the section). About 4 minutes on two cores.
 Run: ``python benchmarks/bench_evolve.py [--timing-only]``.
 """
 
@@ -19,8 +21,11 @@ import argparse  # noqa: E402
 import time  # noqa: E402
 import warnings  # noqa: E402
 
+import numpy as np  # noqa: E402
+
 from cwa.sim.presets import get_preset  # noqa: E402
 from cwa.sim.run import ensure_compiled, prepare_catenary, simulate  # noqa: E402
+from cwa.wear.electrical import pantograph_strip_currents  # noqa: E402
 from cwa.wear.evolution import (  # noqa: E402
     EvolutionSettings,
     evolve_wear,
@@ -28,6 +33,8 @@ from cwa.wear.evolution import (  # noqa: E402
     speed_spread,
 )
 from cwa.wear.irregularity import LEVEL_RMS_MM, installation_irregularity  # noqa: E402
+from cwa.wear.locations import class_means, location_classes  # noqa: E402
+from cwa.wear.per_pass import bin_edges_m, wear_per_pass  # noqa: E402
 from cwa.wear.terms import ExtrapolationWarning  # noqa: E402
 
 PRESET = get_preset("c440-3kv")
@@ -63,6 +70,42 @@ def _evolve(interval_months: float, level: str = "none"):
     return means["support"][-1], means["midspan"][-1], result, wall
 
 
+def _print_terms_by_location() -> None:
+    """Why the sections wear as they do: force and each term's wear, new wire, 200 km/h."""
+    cat = PRESET.catenary
+    result = simulate(cat, PRESET.pantograph, PRESET.settings(200.0), progress=False)
+    force = result.strip_force_n
+    current = pantograph_strip_currents(result.time_s, force, result.strip_pantograph, 2000.0)
+    edges = bin_edges_m(2 * cat.span_m, (cat.n_spans - 2) * cat.span_m)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ExtrapolationWarning)
+        wear = wear_per_pass(
+            result.strip_position_m,
+            force,
+            current,
+            result.speed_m_per_s,
+            edges,
+            wires_per_contact=cat.contact_wires,
+        )
+    classes = location_classes(wear.position_m, cat.span_m, cat.n_spans, cat.dropper_positions_m)
+    by_term = wear.worn_area_by_term_mm2()
+    mechanical = by_term["mechanical"] + by_term["current_lubrication"]
+    rows = {
+        "mean force per strip and wire [N]": np.nanmean(wear.mean_contact_force_n, axis=1),
+        "contact loss [%]": 100.0 * np.nanmean(wear.contact_loss_fraction, axis=1),
+        "mechanical with lubrication [1e-6 mm²]": 1e6 * mechanical,
+        "Joule [1e-6 mm²]": 1e6 * by_term["joule"],
+        "all terms [1e-6 mm²]": 1e6 * wear.worn_area_mm2,
+    }
+    print("\none pass on a new wire, 200 km/h, 2000 A (per wire; the whole section's mean last)")
+    print(f"  {'':40s} {'support':>9s} {'midspan':>9s} {'all bins':>9s}")
+    for name, values in rows.items():
+        means = class_means(values, classes)
+        print(
+            f"  {name:40s} {means['support']:9.3f} {means['midspan']:9.3f} {np.mean(values):9.3f}"
+        )
+
+
 def _change(a: float, b: float) -> str:
     return f"{100.0 * (a / b - 1.0):+.1f} %"
 
@@ -96,6 +139,7 @@ def main() -> None:
     )
     if args.timing_only:
         return
+    _print_terms_by_location()
 
     six = _evolve(6.0)
     low = _evolve(2.0, "low")

@@ -72,8 +72,11 @@ def test_low_irregularity_barely_changes_wear(by_level):
     strict=True,
     reason="seed: 20–30 % more wear under suspension than at midspan; here the bin-mean "
     "force per strip contact is not higher under suspension (≈ 36 N against ≈ 38 N at "
-    "midspan, 200 km/h) and the Joule term, most of the wear, varies little along the "
-    "span, so midspan wears ≈ 5 % more (benchmarks/bench_evolve.py)",
+    "midspan, 200 km/h; a dropper of the assumed layout sits at midspan) and the Joule "
+    "term, most of the wear at 500 A per contact, is largest where the force is low, so "
+    "midspan wears ≈ 5 % more (benchmarks/bench_evolve.py). Evaluating the terms sample "
+    "by sample instead of on bin means leaves it at −3 %; the direction turns only with "
+    "assumed inputs changed (a 2 kg steady-arm mass, assumed 0: +14 %)",
 )
 def test_suspension_wears_more_than_midspan(by_level):
     suspension, midspan = by_level["none"]
@@ -84,7 +87,8 @@ def test_suspension_wears_more_than_midspan(by_level):
     strict=True,
     reason="seed: 6-month intervals give ≈ +20 % worn area under suspension after 36 "
     "months; here the wear barely changes the contact force, so 2- and 6-month "
-    "intervals agree within 0.1 % (benchmarks/bench_evolve.py)",
+    "intervals agree within 0.1 % (benchmarks/bench_evolve.py), and still do at ten "
+    "times the traffic (1000 passes a day, over 2 mm worn off the thinnest bin)",
 )
 def test_six_month_intervals_overestimate_wear():
     fine = _evolve(2.0, 12.0)
