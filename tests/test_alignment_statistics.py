@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from cwa.analysis.alignment import align_survey, resample_to_grid
@@ -54,6 +55,15 @@ def test_known_offsets_are_used_as_given():
     # a wrong offset correlates worse than the right one
     off = align_survey(_tidy(df), known_shift_m={2022: truth.shift_m[2022] + 2.0})[0]
     assert off.correlation[2022] < given.correlation[2022] - 0.3
+
+
+def test_known_offsets_apply_to_the_series_that_have_the_year():
+    df, truth = make_example_survey(seed=4, shifts_m=(0.0, 1.0, -1.5, 0.5))
+    one = _tidy(df)
+    two = one[one["year"] != 2024].assign(wire="2")
+    series = align_survey(pd.concat([one, two]), known_shift_m={2024: truth.shift_m[2024]})
+    assert series[0].shift_m[2024] == truth.shift_m[2024]
+    assert 2024 not in series[1].shift_m
 
 
 @pytest.mark.parametrize("known", [{2021: 0.5}, {2030: 0.0}, {2022: float("nan")}])

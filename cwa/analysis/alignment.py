@@ -288,7 +288,10 @@ def align_series(
     known = {int(y): float(v) for y, v in (known_shift_m or {}).items()}
     for y, v in known.items():
         if y not in positions_by_year or not np.isfinite(v):
-            raise InputError(f"known offset for {y}: {v} m must be finite, for a surveyed year")
+            raise InputError(
+                f"known offset for year {y}: {v} m; expected a finite offset [m] for a "
+                "surveyed year"
+            )
         if y == ref_year and v != 0.0:
             raise InputError(f"the reference year {y} has offset 0 m by definition, not {v} m")
     shift: dict[int, float] = {}
@@ -363,14 +366,18 @@ def align_survey(
     max_shift_m : float
         Largest offset searched [m].
     known_shift_m : mapping of int to float, optional
-        Offsets [m] known per campaign year, used for every series
-        (see :func:`align_series`).
+        Offsets [m] known per campaign year, used for every series that has that year
+        (see :func:`align_series`); a year no campaign of the survey has is an error.
 
     Returns
     -------
     list of AlignedSeries
         In order of first appearance of the (section, wire) pairs.
     """
+    surveyed = {int(y) for y in survey["year"].unique()}
+    missing = sorted(int(y) for y in (known_shift_m or {}) if int(y) not in surveyed)
+    if missing:
+        raise InputError(f"known offsets given for {missing}, years the survey does not have")
     out = []
     for (section, wire), part in survey.groupby(["section", "wire"], sort=False):
         pos, avg, mn, epoch = {}, {}, {}, {}
@@ -381,6 +388,7 @@ def align_survey(
             mn[y] = g["min_thickness_mm"].to_numpy(dtype=float)
             epoch[y] = float(g["epoch_year"].mean())
         ref = reference_year if reference_year is not None and reference_year in pos else None
+        known = {y: v for y, v in (known_shift_m or {}).items() if int(y) in pos}
         out.append(
             align_series(
                 pos,
@@ -391,7 +399,7 @@ def align_survey(
                 str(section),
                 str(wire),
                 max_shift_m,
-                known_shift_m=known_shift_m,
+                known_shift_m=known,
             )
         )
     return out
