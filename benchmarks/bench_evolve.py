@@ -25,7 +25,6 @@ import numpy as np  # noqa: E402
 
 from cwa.sim.presets import get_preset  # noqa: E402
 from cwa.sim.run import ensure_compiled, prepare_catenary, simulate  # noqa: E402
-from cwa.wear.electrical import pantograph_strip_currents  # noqa: E402
 from cwa.wear.evolution import (  # noqa: E402
     EvolutionSettings,
     evolve_wear,
@@ -34,7 +33,7 @@ from cwa.wear.evolution import (  # noqa: E402
 )
 from cwa.wear.irregularity import LEVEL_RMS_MM, installation_irregularity  # noqa: E402
 from cwa.wear.locations import class_means, location_classes  # noqa: E402
-from cwa.wear.per_pass import bin_edges_m, wear_per_pass  # noqa: E402
+from cwa.wear.per_pass import bin_edges_m, simulated_pass_wear  # noqa: E402
 from cwa.wear.terms import ExtrapolationWarning  # noqa: E402
 
 PRESET = get_preset("c440-3kv")
@@ -74,19 +73,8 @@ def _print_terms_by_location() -> None:
     """Why the sections wear as they do: force and each term's wear, new wire, 200 km/h."""
     cat = PRESET.catenary
     result = simulate(cat, PRESET.pantograph, PRESET.settings(200.0), progress=False)
-    force = result.strip_force_n
-    current = pantograph_strip_currents(result.time_s, force, result.strip_pantograph, 2000.0)
     edges = bin_edges_m(2 * cat.span_m, (cat.n_spans - 2) * cat.span_m)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ExtrapolationWarning)
-        wear = wear_per_pass(
-            result.strip_position_m,
-            force,
-            current,
-            result.speed_m_per_s,
-            edges,
-            wires_per_contact=cat.contact_wires,
-        )
+    wear = simulated_pass_wear(result, 2000.0, edges, wires_per_contact=cat.contact_wires)
     classes = location_classes(wear.position_m, cat.span_m, cat.n_spans, cat.dropper_positions_m)
     by_term = wear.worn_area_by_term_mm2()
     mechanical = by_term["mechanical"] + by_term["current_lubrication"]

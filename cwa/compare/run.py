@@ -82,10 +82,8 @@ from cwa.compare.scores import NoiseFloor, yearly_loss_mm, yearly_loss_noise_flo
 from cwa.errors import InputError
 from cwa.sim.model import Catenary, ContactOffset, Pantograph, RunSettings
 from cwa.sim.run import simulate
-from cwa.wear.electrical import pantograph_strip_currents
 from cwa.wear.evolution import SpeedDistribution
-from cwa.wear.per_pass import PassWear, wear_per_pass
-from cwa.wear.terms import ExtrapolationWarning
+from cwa.wear.per_pass import PassWear, simulated_pass_wear
 from cwa.wire import WireType, wire_type
 
 
@@ -163,18 +161,9 @@ def _run(job: _Job) -> RunOutcome:
     result = simulate(
         job.catenary, job.pantograph, job.settings, wear_offset=job.offset, progress=False
     )
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ExtrapolationWarning)
-        wear = wear_per_pass(
-            result.strip_position_m,
-            result.strip_force_n,
-            pantograph_strip_currents(
-                result.time_s, result.strip_force_n, result.strip_pantograph, job.current_a
-            ),
-            result.speed_m_per_s,
-            job.edges_m,
-            wires_per_contact=job.wires_per_contact,
-        )
+    wear = simulated_pass_wear(
+        result, job.current_a, job.edges_m, wires_per_contact=job.wires_per_contact
+    )
     n_bins = job.edges_m.size - 1
     index = np.searchsorted(job.edges_m, result.strip_position_m, side="right") - 1
     inside = (index >= 0) & (index < n_bins)

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import warnings
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -37,16 +36,16 @@ from cwa.errors import InputError
 from cwa.sim.model import Catenary, ContactOffset, Pantograph, RunSettings
 from cwa.sim.results import SimulationResult
 from cwa.sim.run import simulate
-from cwa.wear.electrical import ElectricalModel, pantograph_strip_currents
+from cwa.wear.electrical import ElectricalModel
 from cwa.wear.locations import class_means, location_classes
 from cwa.wear.per_pass import (
     DEFAULT_BIN_LENGTH_M,
     add_wear,
     bin_edges_m,
-    wear_per_pass,
+    simulated_pass_wear,
     wire_state_from_thickness_loss,
 )
-from cwa.wear.terms import ExtrapolationWarning, WearTerm, check_fitted_range
+from cwa.wear.terms import WearTerm, check_fitted_range
 from cwa.wire import replacement_threshold_mm, segment_area_mm2, wire_type
 
 DAYS_PER_MONTH = 30.0  # seed §5: 2 months = 6000 passes at 100 passes a day
@@ -338,22 +337,15 @@ def _one_pass(job: _PassJob) -> _PassOutcome:
         height_irregularity=job.height_irregularity,
         progress=False,
     )
-    force = result.strip_force_n
-    current = pantograph_strip_currents(
-        result.time_s, force, result.strip_pantograph, job.total_current_a, model=job.electrical
+    # the evolution checks the fitted range once over all passes
+    wear = simulated_pass_wear(
+        result,
+        job.total_current_a,
+        job.bin_edges_m,
+        terms=job.terms,
+        electrical=job.electrical,
+        wires_per_contact=job.wires_per_contact,
     )
-    with warnings.catch_warnings():
-        # the evolution checks the fitted range once over all passes
-        warnings.simplefilter("ignore", ExtrapolationWarning)
-        wear = wear_per_pass(
-            result.strip_position_m,
-            force,
-            current,
-            result.speed_m_per_s,
-            job.bin_edges_m,
-            terms=job.terms,
-            wires_per_contact=job.wires_per_contact,
-        )
     sampled = wear.sample_count > 0
     stats = result.statistics(0, filtered=False)
     return _PassOutcome(

@@ -11,15 +11,19 @@ total area through the circular segment of the round wire (:mod:`cwa.wire`).
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from cwa.errors import InputError
+from cwa.sim.results import SimulationResult
+from cwa.wear.electrical import ElectricalModel, pantograph_strip_currents
 from cwa.wear.terms import (
     KMH_PER_M_S,
     ContactConditions,
+    ExtrapolationWarning,
     WearTerm,
     check_fitted_range,
     heuristic_terms,
@@ -222,6 +226,37 @@ def wear_per_pass(
         nwr_mm3_per_km=nwr,
         worn_area_mm2=worn_area,
     )
+
+
+def simulated_pass_wear(
+    result: SimulationResult,
+    current_per_pantograph_a: float,
+    bin_edges: np.ndarray,
+    terms: Sequence[WearTerm] | None = None,
+    electrical: ElectricalModel | None = None,
+    wires_per_contact: int = 1,
+) -> PassWear:
+    """:func:`wear_per_pass` of one simulated pass, strip currents from eq. 4.
+
+    Each pantograph of ``result`` collects ``current_per_pantograph_a`` [A]
+    (:func:`cwa.wear.electrical.pantograph_strip_currents`). The fitted-range warning
+    is not raised here: a caller running many passes checks the range once over all.
+    """
+    force = result.strip_force_n
+    current = pantograph_strip_currents(
+        result.time_s, force, result.strip_pantograph, current_per_pantograph_a, model=electrical
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ExtrapolationWarning)
+        return wear_per_pass(
+            result.strip_position_m,
+            force,
+            current,
+            result.speed_m_per_s,
+            bin_edges,
+            terms=terms,
+            wires_per_contact=wires_per_contact,
+        )
 
 
 @dataclass(frozen=True)
