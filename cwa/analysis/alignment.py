@@ -158,13 +158,12 @@ def _detrended(values: np.ndarray, sampling_interval_m: float) -> np.ndarray:
 def _correlation_at_zero_lag(
     reference_mm: np.ndarray, other_mm: np.ndarray, sampling_interval_m: float
 ) -> float:
-    """Normalised correlation of two detrended profiles on one grid, as they lie."""
-    ref = _detrended(reference_mm, sampling_interval_m)
-    oth = _detrended(other_mm, sampling_interval_m)
-    both = np.isfinite(ref) & np.isfinite(oth)
-    if both.sum() < 3:
-        return float("nan")
-    a, b = ref[both], oth[both]
+    """Normalised correlation of two detrended profiles on one grid, as they lie.
+
+    Gaps are 0 after detrending, so they add nothing to either sum.
+    """
+    a = _detrended(reference_mm, sampling_interval_m)
+    b = _detrended(other_mm, sampling_interval_m)
     norm = np.sqrt(np.sum(a * a) * np.sum(b * b))
     return float(np.sum(a * b) / norm) if norm > 0 else float("nan")
 
