@@ -3,8 +3,9 @@
 A *truth model* is the wear-evolution loop (:func:`cwa.wear.evolution.evolve_wear`)
 run with a chosen set of wear terms (names from the effect catalogue,
 :func:`cwa.compare.effects.builtin_effects`) and optional dynamic truths: a second
-pantograph, a share of the traffic running toward decreasing position and concentrated
-masses on the contact wire (``point_masses``, at survey positions). Its
+pantograph, a share of the traffic running toward decreasing position, concentrated
+masses on the contact wire (``point_masses``, at survey positions) and a mass at every
+steady arm (``steady_arm_mass_kg``). Its
 noise-free thickness after every year of traffic is binned like a measuring coach does
 and given the artefacts of a real survey, as the bundled example does
 (:mod:`cwa.example_data`, REFERENCE.md §1): bins of 0.5 m with the bin average and the
@@ -188,6 +189,8 @@ class TruthSettings:
         Concentrated masses on the contact wire in the truth, as (survey position [m],
         mass [kg]) pairs (``concentrated_mass``; survey 0 m is the start of the
         analysed section).
+    steady_arm_mass_kg : float
+        Mass added to every steady arm's in the truth [kg] (``steady_arm_mass``), >= 0.
     first_year : int
         Year label of the first campaign.
     """
@@ -202,6 +205,7 @@ class TruthSettings:
     reverse_share: float = 0.0
     arc_k3_factor: float = ARC_K3_FACTOR
     point_masses: tuple[tuple[float, float], ...] = ()
+    steady_arm_mass_kg: float = 0.0
     first_year: int = 2021
 
     def __post_init__(self) -> None:
@@ -228,6 +232,8 @@ class TruthSettings:
             raise InputError(f"the reverse share must lie in [0, 1], got {self.reverse_share}")
         if not (math.isfinite(self.arc_k3_factor) and self.arc_k3_factor > 0):
             raise InputError(f"arc_k3_factor must be > 0, got {self.arc_k3_factor}")
+        if not (math.isfinite(self.steady_arm_mass_kg) and self.steady_arm_mass_kg >= 0):
+            raise InputError(f"the steady-arm mass must be >= 0 kg, got {self.steady_arm_mass_kg}")
         # positions are checked against the line in :func:`synthesize_survey`
         object.__setattr__(self, "point_masses", point_masses(self.point_masses, math.inf))
 
@@ -472,6 +478,12 @@ def synthesize_survey(
             + tuple((start_m + x_m, m) for x_m, m in truth.point_masses),
             sources=catenary.sources,
         )
+    if truth.steady_arm_mass_kg > 0:
+        catenary = dataclasses.replace(
+            catenary,
+            steady_arm_mass_kg=catenary.steady_arm_mass_kg + truth.steady_arm_mass_kg,
+            sources=catenary.sources,
+        )
 
     truth_seq, texture_seq, survey_seq = np.random.SeedSequence(seed).spawn(3)
     rng = np.random.default_rng(truth_seq)
@@ -584,6 +596,7 @@ def synthesize_survey(
         "point_masses": [
             {"position_m": float(x_m), "mass_kg": float(m)} for x_m, m in truth.point_masses
         ],
+        "added_steady_arm_mass_kg": truth.steady_arm_mass_kg,
         "nominal_current_a": truth.current_a,
         "current_a": current_a,
         "current_factor": current_factor,

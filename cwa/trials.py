@@ -96,6 +96,8 @@ def twin_of(truth: TruthSettings, hidden: str) -> TruthSettings:
         return dataclasses.replace(truth, speed_spread_kmh=TWIN_SPREAD_KMH)
     if hidden == "concentrated_mass":
         return dataclasses.replace(truth, point_masses=())
+    if hidden == "steady_arm_mass":
+        return dataclasses.replace(truth, steady_arm_mass_kg=0.0)
     if hidden in truth.effects:
         return dataclasses.replace(truth, effects=tuple(e for e in truth.effects if e != hidden))
     raise ValueError(f"no twin for hidden effect {hidden!r}")

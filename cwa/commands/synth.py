@@ -74,6 +74,12 @@ def add_arguments(p) -> None:
         help="a concentrated mass on the contact wire in the truth, at a survey position "
         "[m] (repeatable), e.g. 312.5:8",
     )
+    p.add_argument(
+        "--truth-steady-arm-mass-kg",
+        type=float,
+        default=0.0,
+        help="mass added at every steady arm in the truth [kg] (default 0)",
+    )
     p.add_argument("--first-year", type=int, default=2021, help="year of the first campaign")
     p.add_argument("--seed", type=int, required=True, help="seed of every random draw")
     p.add_argument(
@@ -153,6 +159,7 @@ def run(args) -> int:
         reverse_share=args.truth_reverse_share,
         arc_k3_factor=arc_factor,
         point_masses=masses,
+        steady_arm_mass_kg=args.truth_steady_arm_mass_kg,
         first_year=args.first_year,
     )
     preset, catenary, pantograph = load_case(args.preset, args.config)

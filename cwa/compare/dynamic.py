@@ -17,14 +17,15 @@ mechanical factor c fitted too, the share is s/c). The fit stays linear, as the
 calibration needs.
 
 Built in (:func:`dynamic_effects`): ``speed_spread`` (traffic at v ± Δ as well as v),
-``second_pantograph`` (a second pantograph 200 m behind the first, REFERENCE.md §5) and
+``second_pantograph`` (a second pantograph 200 m behind the first, REFERENCE.md §5),
 ``running_direction`` (traffic toward decreasing position; needs droppers placed
 symmetrically in the span).
 
 A **searched** dynamic effect (:func:`is_searched`) has parameters that enter the
 simulation itself and cannot be fitted linearly: ``concentrated_mass`` (an unmodelled
 point mass on the contact wire) searches its position and mass
-(:class:`ConcentratedMass`). Each point tried is a simulation variant at the nominal
+(:class:`ConcentratedMass`), ``steady_arm_mass`` (an unmodelled mass at every steady arm)
+its mass (:class:`SteadyArmMass`). Each point tried is a simulation variant at the nominal
 speed (``variant_runs``) whose signature is the change of the wear-term loss; the
 comparison keeps the point whose *training* fit has the lowest BIC (the held-out
 interval plays no part in the search), and simulates it at every speed of the traffic
@@ -205,6 +206,100 @@ class RunningDirection:
         )
 
 
+#: Masses ``steady_arm_mass`` tries first at every steady arm [kg] [assumed: a
+#: registration arm of light alloy and its clamp weigh a few kilograms, of which about
+#: half moves with the contact wire; the presets carry none, REFERENCE.md §2 gives none].
+STEADY_ARM_MASSES_KG = (0.5, 1.0, 2.0, 4.0, 8.0)
+#: Range the local search may reach [kg].
+STEADY_ARM_RANGE_KG = (0.25, 16.0)
+
+
+@dataclass(frozen=True)
+class SteadyArmMass:
+    """An unmodelled mass at every steady arm, its size searched.
+
+    The loss change is far from linear in the mass (on the tiny test line the change of
+    twice a mass fits as 1.5 times that of the mass, ``tests/test_steady_arm_mass.py``),
+    so a fitted factor on one variant cannot stand for the mass: the mass is searched
+    as :class:`ConcentratedMass` searches its point, by the training BIC. The first
+    masses are :data:`STEADY_ARM_MASSES_KG`, then a local search (:meth:`refine_grid`:
+    the mass × and ÷ √2) until the best mass stays. Every variant adds the mass at each
+    support's contact-wire node at every speed of the traffic; the fitted factor s on
+    its signature is then the share of the traffic that feels it (≈ the mechanical
+    factor when the mass is right), as for the other dynamic effects.
+
+    A grid point is (survey position, mass) as the searched interface has it; the
+    position is the survey's first bin and is not used, the arms being at every support.
+
+    Attributes
+    ----------
+    masses_kg : tuple of float
+        Masses tried first [kg].
+    mass_range_kg : (float, float)
+        Masses the local search may reach [kg].
+    rounds : int
+        Rounds of the local search at most.
+    """
+
+    masses_kg: tuple[float, ...] = STEADY_ARM_MASSES_KG
+    mass_range_kg: tuple[float, float] = STEADY_ARM_RANGE_KG
+    rounds: int = 4
+    name: str = "steady_arm_mass"
+    physics: str = (
+        "the steady (registration) arm holding the contact wire at each support has mass: "
+        "the pantograph must lift it with the wire, so the wire is locally heavier where "
+        "it is already held, and the contact force changes at and after every support"
+    )
+    signature: str = (
+        "a change repeated span after span at the supports and the metres after them "
+        "(the head's response to the heavier point), little at midspan"
+    )
+    without: str = "the steady arm is a spring without mass (the presets carry no mass)"
+    needs: tuple[str, ...] = ("passes",)
+    #: Parameters chosen by the search (the mass), counted in the criterion.
+    n_searched: int = 1
+
+    @property
+    def parameters(self) -> tuple[EffectParameter, ...]:
+        low, high = self.mass_range_kg
+        return (
+            _share(self.name),
+            EffectParameter(
+                "mass_kg",
+                "kg",
+                True,
+                f"searched from {', '.join(f'{m:g}' for m in self.masses_kg)} kg in "
+                f"{low:g}–{high:g}",
+            ),
+        )
+
+    def search_grid(self, residual_mm, position_m) -> tuple[tuple[float, float], ...]:
+        """First (unused position, mass [kg]) points: every mass of :attr:`masses_kg`."""
+        x = np.asarray(position_m, dtype=float)
+        if x.size == 0:
+            return ()
+        return tuple((float(x[0]), float(m)) for m in self.masses_kg)
+
+    def refine_grid(self, point, bin_m: float) -> tuple[tuple[float, float], ...]:
+        """The mass × and ÷ √2, inside :attr:`mass_range_kg`."""
+        x_m, mass_kg = point
+        low, high = self.mass_range_kg
+        factor = float(np.sqrt(2.0))
+        masses = (mass_kg / factor, mass_kg * factor)
+        return tuple((x_m, m) for m in masses if low <= m <= high)
+
+    def describe(self, point) -> dict[str, float]:
+        """The searched parameter of a point: the mass at every steady arm [kg]."""
+        return {"mass_kg": float(point[1])}
+
+    def variant_runs(
+        self, settings: RunSettings, model_position_m: float, mass_kg: float
+    ) -> tuple[tuple[RunSettings, float], ...]:
+        """The run with ``mass_kg`` added at every steady arm (the position is not used)."""
+        added = settings.added_steady_arm_mass_kg + float(mass_kg)
+        return ((dataclasses.replace(settings, added_steady_arm_mass_kg=added), 1.0),)
+
+
 #: First mass tried by ``concentrated_mass`` [kg] [assumed: between a heavy clamp or
 #: splice (≈ 2 kg) and a section insulator (≈ 10 kg and more)].
 SEARCH_START_MASS_KG = 5.0
@@ -369,8 +464,14 @@ class ConcentratedMass:
 
 
 def dynamic_effects() -> dict[str, DynamicEffect]:
-    """The built-in dynamic effects, by name (``concentrated_mass`` is searched)."""
-    effects = (SpeedSpread(), SecondPantograph(), RunningDirection(), ConcentratedMass())
+    """The built-in dynamic effects by name; the last two are searched."""
+    effects = (
+        SpeedSpread(),
+        SecondPantograph(),
+        RunningDirection(),
+        SteadyArmMass(),
+        ConcentratedMass(),
+    )
     return {e.name: e for e in effects}
 
 

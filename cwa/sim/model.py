@@ -295,6 +295,9 @@ class RunSettings:
         (position along the line [m], mass [kg]) pairs. Structural, but carried by the
         run so that a comparison (the ``concentrated_mass`` effect) or a synthetic truth
         can try a mass as one more variant of the traffic.
+    added_steady_arm_mass_kg : mass added to every steady arm's for this run [kg]
+        (>= 0). Structural too, carried by the run for the same reason (the
+        ``steady_arm_mass`` effect).
     """
 
     speed_kmh: float
@@ -308,6 +311,7 @@ class RunSettings:
     trailing_distance_m: float = 200.0
     reverse: bool = False
     added_cw_masses: tuple[tuple[float, float], ...] = ()
+    added_steady_arm_mass_kg: float = 0.0
 
     def __post_init__(self) -> None:
         _positive("speed_kmh", self.speed_kmh)
@@ -331,6 +335,7 @@ class RunSettings:
         # the line's length is not known here: positions are checked against it when the
         # masses join the catenary (:func:`cwa.sim.run.simulate`)
         object.__setattr__(self, "added_cw_masses", point_masses(self.added_cw_masses, math.inf))
+        _non_negative("added_steady_arm_mass_kg", self.added_steady_arm_mass_kg)
 
     @property
     def speed_m_per_s(self) -> float:

@@ -380,6 +380,12 @@ def simulate(
             cw_point_masses=catenary.cw_point_masses + settings.added_cw_masses,
             sources=catenary.sources,
         )
+    if settings.added_steady_arm_mass_kg > 0:
+        catenary = dataclasses.replace(
+            catenary,
+            steady_arm_mass_kg=catenary.steady_arm_mass_kg + settings.added_steady_arm_mass_kg,
+            sources=catenary.sources,
+        )
     if settings.reverse:
         if not catenary.is_mirror_symmetric:
             raise InputError(
