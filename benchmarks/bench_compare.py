@@ -4,9 +4,12 @@ Runs the command on ``data/example/thickness.csv`` (600 m, 4 campaigns) with
 ``--preset dutch-1.5kv --speed-kmh 120``, 100 passes a day and 400 A, so that every
 effect of the catalogue is tried (3 intervals × (1 base speed + 2 spread speeds + 1
 two-pantograph run + 1 reversed run) = 15 simulations on two processes, plus the
-``concentrated_mass`` search where the residual has a local feature: 3 intervals × up
-to 9 + 6 per round + 1 runs), and prints the wall time against the target of 3
-minutes, the baseline, every candidate and what the mass search kept.
+searches: ``steady_arm_mass`` (3 intervals × (5 masses + 2 per round) + 3 runs of the
+mass kept) and ``concentrated_mass`` where the residual has a local feature (3
+intervals × up to 9 + 6 per round + 1 runs), and prints the wall time against the
+target of 3 minutes, the baseline, every candidate and what the searches kept.
+Measured 2026-12-14: 29.1 s on 2 workers (13.1 s before ``steady_arm_mass`` joined
+the catalogue); the example has no local feature, so the mass search is not run.
 Run: ``python benchmarks/bench_compare.py [--workers N]``.
 """
 
@@ -22,6 +25,10 @@ from cwa.cli import main
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "data" / "example" / "thickness.csv"
 TARGET_S = 180.0
+
+
+def _words(point: dict) -> str:
+    return ", ".join(f"{k} {v:.3g}" for k, v in point.items())
 
 
 def bench(workers: int) -> None:
@@ -63,7 +70,7 @@ def bench(workers: int) -> None:
         print(
             f"  {c['effect']:<20} RMSE {c['rmse_mm']:.4f} mm  ΔRMSE {c['delta_rmse_mm']:+.4f} mm"
             f"  ΔBIC {c['score']:+.1f}  significant {c['significant']}"
-            + (f"  searched {c['searched']}" if "searched" in c else "")
+            + (f"  searched {_words(c['searched'])}" if "searched" in c else "")
         )
     for name, reason in diagnosis["not_tried"].items():
         print(f"  {name:<20} not tried: {reason}")

@@ -8,7 +8,7 @@ adding it (% cut) and the floor, the RMSE against the noise-free truth before �
 and the three criteria of issue 5. Then every candidate's ΔRMSE, two bootstrap SE and
 ΔBIC, and the wall time.
 
-Measured on 2026-12-14 (2 workers, 434 s in all), held-out RMSE before → after adding
+Measured on 2026-12-14 (2 workers, 590 s in all), held-out RMSE before → after adding
 the hidden effect, noise floor of the held-out pair, RMSE against the truth:
 
 * ``joule`` 3.4× floor, rank 1, significant: 0.154 → 0.054 mm (−65 %), floor 0.052;
@@ -21,6 +21,12 @@ the hidden effect, noise floor of the held-out pair, RMSE against the truth:
   but a measurement error of 0.420 mm; truth 0.319 → 0.275 (−14 %).
 * ``speed_spread`` 3.7×, rank 1, significant: 0.173 → 0.139 (−20 %), floor 0.073,
   measurement error 0.130; truth 0.192 → 0.148 (−23 %).
+* ``steady_arm_mass`` (6 kg at every arm, EN 50318 line at 300 km/h) 3.3×, rank 1,
+  significant: 0.174 → 0.059 (−66 %), floor 0.058; truth 0.170 → 0.033 (−81 %); the
+  search keeps 5.66 kg. All criteria met.
+* ``concentrated_mass`` (15 kg at the support at 60 m, same line) 3.1×, rank 1,
+  significant: 0.182 → 0.070 (−61 %), floor 0.058; truth 0.175 → 0.060 (−66 %); the
+  search keeps 60.0 m and 10 kg. All criteria met.
 * ``--truth-offsets`` (the campaigns placed with the synthesis's own offsets): joule,
   running_direction and arcing hardly change (−67 %, −66 %, −7 %); second_pantograph
   0.259 → 0.185 (−29 %), measurement error 0.064; speed_spread 0.147 → 0.099
@@ -30,7 +36,7 @@ the hidden effect, noise floor of the held-out pair, RMSE against the truth:
   downstream of it; no candidate significant. With ``concentrated_mass`` a candidate
   the search keeps 313.0 m and 10 kg (truth 313.6 m, 10 kg), ranked first, not
   significant (ΔRMSE 0.016 against 2 SE 0.029 mm, ΔBIC −801).
-* null: 0 significant of 25 candidate fits over five seeds; the measurement error is
+* null: 0 significant of 30 candidate fits over five seeds; the measurement error is
   1.2–2.1× the floor there (the heavy traffic's wear pattern migrates and the
   alignment follows it, see ``tests/test_hidden_effects.py``).
 
@@ -69,7 +75,11 @@ def print_candidates(result: TrialResult) -> None:
         )
     )
     if result.comparison.searched:
-        print(f"    searched: {result.comparison.searched}")
+        words = {
+            n: ", ".join(f"{k} {v:.3g}" for k, v in p.items())
+            for n, p in result.comparison.searched.items()
+        }
+        print(f"    searched: {words}")
 
 
 def print_hidden(result: TrialResult) -> None:

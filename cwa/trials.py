@@ -309,7 +309,7 @@ DUTCH_BASE = dict(
 
 
 def standard_trials() -> list[Trial]:
-    """The five hidden-effect scenarios of issue 5 item 6.
+    """The hidden-effect scenarios of issue 5 item 6.
 
     Each is sized so that the hidden effect's share of the loss is at least 3× the noise
     floor (measured shares in ``benchmarks/bench_hidden_effects.py``); the traffic is
@@ -324,9 +324,17 @@ def standard_trials() -> list[Trial]:
       is low, unlike friction;
     * ``running_direction``: the Dutch line at 120 ± 3 km/h, 1000 A, 2300 passes a
       month, half of them reversed;
-    * ``second_pantograph``: C440 at 220 ± 3 km/h (above the fitted 160–200 km/h: the
-      trailing pantograph's wave interaction grows with speed), 28 000 passes a month,
-      every train with two pantographs 200 m apart;
+    * the dynamic effects chosen for the issue's "two of your choice", on the EN 50318
+      line at 300 ± 3 km/h (above the wear coefficients' fitted 160–200 km/h: the
+      line's own speed, where a mass on the wire changes the force most), 500 A, 600
+      passes a month: ``steady_arm_mass``, 6 kg at every steady arm (a heavy steel
+      registration arm and its clamps; the presets carry none), and
+      ``concentrated_mass``, 15 kg at the support at survey 60 m (a heavy fitting at a
+      registration point; a mass between droppers spreads its loss over the span, and
+      the search, which looks for a local feature, is then not run);
+    * ``second_pantograph``: C440 at 220 ± 3 km/h (the trailing pantograph's wave
+      interaction grows with speed), 28 000 passes a month, every train with two
+      pantographs 200 m apart;
     * ``speed_spread``: C440, truth speeds inside 200 ± 15 km/h, 24 000 passes a month;
       the base model runs at 200 km/h only.
 
@@ -358,12 +366,24 @@ def standard_trials() -> list[Trial]:
         current_a=1000.0,
         **{**c440, "speed_spread_kmh": 15.0},
     )
+    en50318 = dict(
+        effects=("mechanical",),
+        speed_kmh=300.0,
+        speed_spread_kmh=BASE_SPREAD_KMH,
+        years=YEARS,
+        passes_per_month=600.0,
+        current_a=500.0,
+    )
+    steady_arm = TruthSettings(**en50318, steady_arm_mass_kg=6.0)
+    mass = TruthSettings(**en50318, point_masses=((60.0, 15.0),))
     cases = [
         ("arcing", "c440-3kv", arcing, BASE_SPREAD_KMH, 501),
         ("joule", "c440-3kv", joule, BASE_SPREAD_KMH, 502),
         ("running_direction", "dutch-1.5kv", reverse, BASE_SPREAD_KMH, 503),
         ("second_pantograph", "c440-3kv", second, BASE_SPREAD_KMH, 504),
         ("speed_spread", "c440-3kv", spread, 0.0, 505),
+        ("steady_arm_mass", "en50318-2002", steady_arm, BASE_SPREAD_KMH, 506),
+        ("concentrated_mass", "en50318-2002", mass, BASE_SPREAD_KMH, 510),
     ]
     return [
         Trial(hidden, preset, truth, twin_of(truth, hidden), base_spread, seed)

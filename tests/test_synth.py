@@ -199,6 +199,18 @@ def test_second_pantograph_counts_pantograph_passes():
     np.testing.assert_allclose(two_m.truth.avg_loss_mm, one_m.truth.avg_loss_mm, rtol=1e-9)
 
 
+def test_steady_arm_mass_reaches_the_simulated_line_and_the_record():
+    seen = []
+
+    def recording(catenary, pantograph, settings, **kwargs):
+        seen.append(catenary.steady_arm_mass_kg)
+        return span_force_simulator(catenary, pantograph, settings, **kwargs)
+
+    made = _synth(truth=_truth(years=1, steady_arm_mass_kg=2.5), simulator=recording)
+    assert seen and set(seen) == {LINE.steady_arm_mass_kg + 2.5}
+    assert made.truth.record["added_steady_arm_mass_kg"] == 2.5
+
+
 @pytest.mark.parametrize(
     ("overrides", "message"),
     [
@@ -207,6 +219,7 @@ def test_second_pantograph_counts_pantograph_passes():
         (dict(current_a=-1.0), "current"),
         (dict(years=0), "years"),
         (dict(reverse_share=1.5), "reverse share"),
+        (dict(steady_arm_mass_kg=-1.0), "steady-arm mass"),
     ],
 )
 def test_bad_truth_settings(overrides, message):
@@ -323,6 +336,7 @@ def test_cli_same_seed_same_files_other_seed_other_survey(tiny, tmp_path, capsys
         ({"--truth-point-mass": "5"}, "expected POSITION_M:MASS_KG"),
         ({"--truth-point-mass": "5:-2"}, "mass_kg must be a positive number"),
         ({"--truth-point-mass": "500:5"}, "lies outside the survey"),
+        ({"--truth-steady-arm-mass-kg": "-2"}, "steady-arm mass must be >= 0 kg"),
     ],
 )
 def test_cli_bad_input_exit_2_one_line_no_output(tiny, tmp_path, capsys, change, message):
