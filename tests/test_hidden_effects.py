@@ -27,7 +27,11 @@ figures, so that a fix shows as an XPASS:
   pits make the measurement error there twice the floor; the block bootstrap SE of
   the held-out RMSE is 0.046 mm. Measured: with the truth's own speeds, uplift and
   current in the model the cut is 23 %; evolving the truth on 0.5 m bins instead of
-  0.1 m, 17 %;
+  0.1 m, 17 %. Bin by bin (held-out year): the model puts its arc loss in the right
+  pits, 6–7 m after each support, but far too little in the deepest (3.2 mm where it
+  predicts 0.46 mm at survey 66.25 m, 2.0 against 0.16 mm at 126.75 m) and some in
+  bins beside them where the truth has none; the fit scales k3 by 3.6e6 against the
+  truth's 1.2e7;
 * ``second_pantograph`` and ``speed_spread`` are ranked first and significant, but the
   heavy traffic that gives them a share of 3× the floor (they change each pass's wear
   by only 10–30 %) makes the wear pattern migrate downstream by 0.2–0.4 m a year;

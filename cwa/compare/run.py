@@ -231,7 +231,8 @@ class Comparison:
     warnings : list of str
     searched : dict of str to dict
         The grid point each searched effect kept (``concentrated_mass``:
-        ``position_m`` in survey coordinates and ``mass_kg``), by effect name.
+        ``position_m`` in survey coordinates and ``mass_kg``; ``steady_arm_mass``:
+        ``mass_kg``), by effect name.
     alignment_check_m : dict of int to float
         Offset of each later campaign against the base model's forecast of it [m]
         (:func:`forecast_alignment_check`).
