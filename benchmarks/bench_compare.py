@@ -28,7 +28,7 @@ TARGET_S = 180.0
 
 
 def _words(point: dict) -> str:
-    return ", ".join(f"{k} {v:.3g}" for k, v in point.items())
+    return ", ".join(f"{k} {round(v, 2):g}" for k, v in point.items())
 
 
 def bench(workers: int) -> None:

@@ -76,7 +76,7 @@ def print_candidates(result: TrialResult) -> None:
     )
     if result.comparison.searched:
         words = {
-            n: ", ".join(f"{k} {v:.3g}" for k, v in p.items())
+            n: ", ".join(f"{k} {round(v, 2):g}" for k, v in p.items())
             for n, p in result.comparison.searched.items()
         }
         print(f"    searched: {words}")

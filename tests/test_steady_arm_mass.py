@@ -10,7 +10,7 @@ from test_compare_run import _in_place, tiny_case
 
 from cwa.compare.dynamic import STEADY_ARM_MASSES_KG, dynamic_effects
 from cwa.compare.effects import builtin_effects
-from cwa.compare.run import compare_survey, interval_conditions, simulate_wires
+from cwa.compare.run import compare_survey, interval_conditions, simulate_wires, summary_lines
 from cwa.errors import InputError
 from cwa.sim.assembly import assemble, build_mesh
 from cwa.sim.model import RunSettings
@@ -94,6 +94,8 @@ def test_a_mass_of_the_grid_is_found_and_the_survey_recovered_exactly(tmp_path):
     assert candidate.result.coefficients == pytest.approx([c_true, c_true], rel=1e-6)
     assert candidate.rmse_mm < 1e-9 < result.final.result.scores.rmse_mm
     assert candidate.verdict.significant
+    # the summary says what the search kept
+    assert any("steady_arm_mass (searched: mass_kg 2)" in line for line in summary_lines(result))
 
 
 def test_a_mass_between_the_grid_points_is_found_within_a_search_step(tmp_path):

@@ -851,6 +851,14 @@ def _model(rung: LadderRung) -> dict:
     }
 
 
+def _searched_words(comparison: Comparison, name: str) -> str:
+    """`` (searched: mass_kg 5.66)`` for a searched effect, "" otherwise."""
+    found = comparison.searched.get(name)
+    if not found:
+        return ""
+    return " (searched: " + ", ".join(f"{k} {round(v, 2):g}" for k, v in found.items()) + ")"
+
+
 def explain_step(comparison: Comparison, rung: LadderRung, previous: LadderRung) -> str:
     """One plain sentence on what adding ``rung.added`` did and what it stands for."""
     before, after = previous.result.scores.rmse_mm, rung.result.scores.rmse_mm
@@ -858,8 +866,9 @@ def explain_step(comparison: Comparison, rung: LadderRung, previous: LadderRung)
     floor = comparison.noise.pair_mm[-1]
     effect = comparison.effects[rung.added]
     verdict = "significant" if rung.verdict.significant else "not significant"
+    where = _searched_words(comparison, rung.added)
     return (
-        f"adding {rung.added} {verb} the held-out RMSE from {before:.4f} to {after:.4f} mm "
+        f"adding {rung.added}{where} {verb} the held-out RMSE from {before:.4f} to {after:.4f} mm "
         f"(noise floor {floor:.4f} mm; {verdict}): {effect.physics}"
     )
 
@@ -886,17 +895,11 @@ def summary_lines(comparison: Comparison) -> list[str]:
     for previous, rung in zip(comparison.ladder[:-1], comparison.ladder[1:], strict=True):
         lines.append(explain_step(comparison, rung, previous))
 
-    def searched_words(name: str) -> str:
-        found = comparison.searched.get(name)
-        if not found:
-            return ""
-        return " (searched: " + ", ".join(f"{k} {v:g}" for k, v in found.items()) + ")"
-
     helpful = [c for c in comparison.candidates if c.verdict.significant]
     if helpful:
         best = helpful[0]
         effect = comparison.effects[best.effect]
-        where = searched_words(best.effect)
+        where = _searched_words(comparison, best.effect)
         lines.append(
             f"best candidate: adding {best.effect}{where} lowers the held-out RMSE from "
             f"{comparison.final.result.scores.rmse_mm:.4f} to {best.rmse_mm:.4f} mm "
@@ -910,8 +913,9 @@ def summary_lines(comparison: Comparison) -> list[str]:
         closest = comparison.candidates[0] if comparison.candidates else None
         if closest is not None and closest.verdict.delta_rmse_mm > 0:
             # worth a look even so: a local effect moves the RMSE of the whole line little
+            where = _searched_words(comparison, closest.effect)
             lines.append(
-                f"  closest: {closest.effect}{searched_words(closest.effect)} lowers it from "
+                f"  closest: {closest.effect}{where} lowers it from "
                 f"{comparison.final.result.scores.rmse_mm:.4f} to {closest.rmse_mm:.4f} mm, "
                 f"less than two bootstrap SE ({closest.verdict.two_se_mm:.4f} mm)"
             )
