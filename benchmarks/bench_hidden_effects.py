@@ -37,7 +37,7 @@ the hidden effect, noise floor of the held-out pair, RMSE against the truth:
   the search keeps 313.0 m and 10 kg (truth 313.6 m, 10 kg), ranked first, not
   significant (ΔRMSE 0.016 against 2 SE 0.029 mm, ΔBIC −801).
 * null: 0 significant of 30 candidate fits over five seeds; the measurement error is
-  1.2–2.1× the floor there (the heavy traffic's wear pattern migrates and the
+  1.2–2.2× the floor there (the heavy traffic's wear pattern migrates and the
   alignment follows it, see ``tests/test_hidden_effects.py``).
 
 Run: ``python benchmarks/bench_hidden_effects.py [--workers 2] [--null-seeds 5]
