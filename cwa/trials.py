@@ -325,13 +325,13 @@ def standard_trials() -> list[Trial]:
     * ``running_direction``: the Dutch line at 120 ± 3 km/h, 1000 A, 2300 passes a
       month, half of them reversed;
     * the dynamic effects chosen for the issue's "two of your choice", on the EN 50318
-      line at 300 ± 3 km/h (above the wear coefficients' fitted 160–200 km/h: the
-      line's own speed, where a mass on the wire changes the force most), 500 A, 600
-      passes a month: ``steady_arm_mass``, 6 kg at every steady arm (a heavy steel
-      registration arm and its clamps; the presets carry none), and
-      ``concentrated_mass``, 15 kg at the support at survey 60 m (a heavy fitting at a
-      registration point; a mass between droppers spreads its loss over the span, and
-      the search, which looks for a local feature, is then not run);
+      line at 300 ± 3 km/h (its design speed, above the wear coefficients' fitted
+      160–200 km/h, which the comparison warns of), 500 A, 600 passes a month:
+      ``steady_arm_mass``, 6 kg at every steady arm (a heavy steel registration arm
+      and its clamps; the presets carry none), and ``concentrated_mass``, 15 kg at the
+      support at survey 60 m (a heavy fitting at a registration point; a mass between
+      droppers spreads its loss over the span, and the search, which looks for a local
+      feature, is then not run);
     * ``second_pantograph``: C440 at 220 ± 3 km/h (the trailing pantograph's wave
       interaction grows with speed), 28 000 passes a month, every train with two
       pantographs 200 m apart;
