@@ -308,6 +308,18 @@ DUTCH_BASE = dict(
 )
 
 
+#: The EN 50318 line's base truth for the mass trials: mechanical wear at its design
+#: speed 300 ± 3 km/h, 500 A, 600 passes a month.
+EN50318_BASE = dict(
+    effects=("mechanical",),
+    speed_kmh=300.0,
+    speed_spread_kmh=BASE_SPREAD_KMH,
+    years=YEARS,
+    passes_per_month=600.0,
+    current_a=500.0,
+)
+
+
 def standard_trials() -> list[Trial]:
     """The hidden-effect scenarios of issue 5 item 6.
 
@@ -366,16 +378,8 @@ def standard_trials() -> list[Trial]:
         current_a=1000.0,
         **{**c440, "speed_spread_kmh": 15.0},
     )
-    en50318 = dict(
-        effects=("mechanical",),
-        speed_kmh=300.0,
-        speed_spread_kmh=BASE_SPREAD_KMH,
-        years=YEARS,
-        passes_per_month=600.0,
-        current_a=500.0,
-    )
-    steady_arm = TruthSettings(**en50318, steady_arm_mass_kg=6.0)
-    mass = TruthSettings(**en50318, point_masses=((60.0, 15.0),))
+    steady_arm = TruthSettings(**EN50318_BASE, steady_arm_mass_kg=6.0)
+    mass = TruthSettings(**EN50318_BASE, point_masses=((60.0, 15.0),))
     cases = [
         ("arcing", "c440-3kv", arcing, BASE_SPREAD_KMH, 501),
         ("joule", "c440-3kv", joule, BASE_SPREAD_KMH, 502),
