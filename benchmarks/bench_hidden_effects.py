@@ -41,17 +41,20 @@ the hidden effect, noise floor of the held-out pair, RMSE against the truth:
   alignment follows it, see ``tests/test_hidden_effects.py``).
 
 Run: ``python benchmarks/bench_hidden_effects.py [--workers 2] [--null-seeds 5]
-[--only arcing,joule,removal,mass,null] [--truth-offsets]``.
+[--only arcing,joule,removal,mass,null] [--truth-offsets] [--seeds 520,521]``.
+``--seeds`` reruns the chosen hidden-effect trials on other seeds (and skips the rest).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 import time
 
 from cwa.errors import InputError
 from cwa.trials import (
+    Trial,
     TrialResult,
     mass_trial,
     null_trials,
@@ -123,6 +126,29 @@ def print_removal(result: TrialResult, mass_m: float) -> None:
     sys.stdout.flush()
 
 
+def print_seed_sweep(trial: Trial, seeds: list[int], workers: int) -> None:
+    """The trial on other seeds: the criteria hold or fail with the survey's draws.
+
+    A seed whose share falls below 3× the floor does not meet the issue's premise for
+    the test (the effect is then too small to be found), so it is counted apart.
+    """
+    met = premise = met_premise = 0
+    for seed in seeds:
+        result = run_trial(dataclasses.replace(trial, seed=seed), workers)
+        print(f"seed {seed:>5} ", end="")
+        print_hidden(result)
+        ok = result.ranked_first and result.error_falls and result.truth_falls
+        met += ok
+        if result.share_ratio >= 3.0:
+            premise += 1
+            met_premise += ok
+    print(
+        f"{trial.hidden}: all criteria met on {met} of {len(seeds)} seeds; the share is at "
+        f"least 3× the floor on {premise}, and {met_premise} of those meet them"
+    )
+    sys.stdout.flush()
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--workers", type=int, default=2, help="simulation processes")
@@ -134,23 +160,37 @@ def main(argv: list[str] | None = None) -> None:
         help="also rerun every hidden-effect trial aligned with the synthesis's own campaign "
         "offsets (what perfect alignment would give)",
     )
+    parser.add_argument(
+        "--seeds",
+        default="",
+        help="comma-separated seeds: run every chosen hidden-effect trial on each of them "
+        "instead of its own seed, and count the seeds that meet every criterion",
+    )
     args = parser.parse_args(argv)
     chosen = [n for n in args.only.split(",") if n]
+    try:
+        seeds = [int(s) for s in args.seeds.split(",") if s]
+    except ValueError:
+        parser.error(f"--seeds must be comma-separated integers, got {args.seeds!r}")
     start = time.perf_counter()
     for trial in standard_trials():
-        if not chosen or trial.hidden in chosen:
-            try:
-                print_hidden(run_trial(trial, args.workers))
-                if args.truth_offsets:
-                    print("  with the truth's campaign offsets:", end=" ")
-                    print_hidden(run_trial(trial, args.workers, truth_offsets=True))
-            except InputError as exc:
-                # one scenario the library refuses must not hide the figures of the others
-                print(f"{trial.hidden:<18} FAILED: {exc}")
-    if not chosen or "removal" in chosen:
+        if chosen and trial.hidden not in chosen:
+            continue
+        if seeds:
+            print_seed_sweep(trial, seeds, args.workers)
+            continue
+        try:
+            print_hidden(run_trial(trial, args.workers))
+            if args.truth_offsets:
+                print("  with the truth's campaign offsets:", end=" ")
+                print_hidden(run_trial(trial, args.workers, truth_offsets=True))
+        except InputError as exc:
+            # one scenario the library refuses must not hide the figures of the others
+            print(f"{trial.hidden:<18} FAILED: {exc}")
+    if (not chosen and not seeds) or "removal" in chosen:
         trial = removal_trial()
         print_removal(run_trial(trial, args.workers), trial.truth.point_masses[0][0])
-    if not chosen or "mass" in chosen:
+    if (not chosen and not seeds) or "mass" in chosen:
         trial = mass_trial()
         result = run_trial(trial, args.workers)
         found = result.comparison.searched.get("concentrated_mass", {})
@@ -162,7 +202,7 @@ def main(argv: list[str] | None = None) -> None:
             f"{result.floor_mm:.4f} | {result.seconds:.0f} s"
         )
         print_candidates(result)
-    if args.null_seeds > 0 and (not chosen or "null" in chosen):
+    if args.null_seeds > 0 and ((not chosen and not seeds) or "null" in chosen):
         total = tried = 0
         for trial in null_trials([601 + k for k in range(args.null_seeds)]):
             result = run_trial(trial, args.workers)
