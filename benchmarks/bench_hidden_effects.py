@@ -27,6 +27,9 @@ the hidden effect, noise floor of the held-out pair, RMSE against the truth:
 * ``concentrated_mass`` (15 kg at the support at 60 m, same line) 3.1×, rank 1,
   significant: 0.182 → 0.070 (−61 %), floor 0.058; truth 0.175 → 0.060 (−66 %); the
   search keeps 60.0 m and 10 kg. All criteria met.
+* ``--seeds 520,521,522,523,524``: joule and running_direction meet every criterion on
+  5 of 5, steady_arm_mass on 4 of 5 (the miss, 522, has a share of 2.6× the floor);
+  concentrated_mass on 1 of 4 tried (shares 2.2–2.8×; on 523 the search is not run).
 * ``--truth-offsets`` (the campaigns placed with the synthesis's own offsets): joule,
   running_direction and arcing hardly change (−67 %, −66 %, −7 %); second_pantograph
   0.259 → 0.185 (−29 %), measurement error 0.064; speed_spread 0.147 → 0.099

@@ -277,6 +277,31 @@ def test_a_hidden_point_mass_is_found_by_the_search(tmp_path):
     assert entry["searched"] == {"position_m": 9.0, "mass_kg": 5.0}
 
 
+def test_the_search_resolves_a_mass_between_factor_two_steps(tmp_path):
+    # Truth as above with 7 kg: from the 5 kg start, steps of 2 alone could keep only
+    # 5 or 10 kg (a factor 1.4 off); the √2 steps reach 7.07 kg. On noise-free data the
+    # kept mass must lie within half a √2 step (2^¼) of the truth.
+    case = tiny_case(tmp_path, current_a=None)
+    catalogue = builtin_effects()
+    x = 0.5 * np.arange(39)
+    thickness = [np.full(x.size, 11.5)]
+    wire = wire_type(case.catenary.wire_type)
+    heavy = dataclasses.replace(case.run_settings, added_cw_masses=((29.0, 7.0),))
+    for _ in range(3):
+        loss = wire.nominal_diameter_mm - thickness[-1]
+        outcomes = simulate_wires(case, x, [loss], [heavy])[0]
+        interval = interval_conditions(
+            x, case.passes_per_year, loss, wire, outcomes, [(heavy, 1.0)]
+        )
+        thickness.append(thickness[-1] - 0.37 * catalogue["mechanical"].loss_mm(interval))
+    result = compare_survey(
+        _in_place(x, thickness), case, ["mechanical"], candidates=("concentrated_mass",)
+    )
+    found = result.searched["concentrated_mass"]
+    assert found["position_m"] == 9.0
+    assert abs(np.log(found["mass_kg"] / 7.0)) <= 0.25 * np.log(2.0), found
+
+
 def test_summary_names_the_closest_candidate_when_none_is_significant(comparison):
     best = comparison.candidates[0]
     weak = dataclasses.replace(

@@ -31,7 +31,12 @@ figures, so that a fix shows as an XPASS:
   pits, 6–7 m after each support, but far too little in the deepest (3.2 mm where it
   predicts 0.46 mm at survey 66.25 m, 2.0 against 0.16 mm at 126.75 m) and some in
   bins beside them where the truth has none; the fit scales k3 by 3.6e6 against the
-  truth's 1.2e7;
+  truth's 1.2e7. Run on the truth's noise-free bin averages instead of the measurement
+  (no rounding, noise or alignment error) the cut is 17 %: the model's contact-loss
+  fraction per bin correlates 0.92 with the truth's, but the arc loss (u times the
+  strip's current, which decays through the inductance in flight) gathers at the
+  onset of each flight, and the model, on 0.5 m averages, puts that onset about a bin
+  upstream of where the truth's narrower pits put it;
 * ``second_pantograph`` and ``speed_spread`` are ranked first and significant, but the
   heavy traffic that gives them a share of 3× the floor (they change each pass's wear
   by only 10–30 %) makes the wear pattern migrate downstream by 0.2–0.4 m a year;
@@ -47,13 +52,17 @@ figures, so that a fix shows as an XPASS:
   is the truth's 0.1 m wire against the model's 0.5 m bins, at 220 km/h where the
   trailing pantograph's force is sensitive to both.
 
-The two trials that pass were sized on their own seed, and the criteria are near their
-edge on others (measured outside the suite, same scenarios): ``steady_arm_mass`` on
-seeds 508 and 509 has a share of 3.05× and 2.56× the floor and cuts of 50 % and 35 %
-(truth 73 % and 78 %); ``concentrated_mass`` on seeds 511 and 512 has shares of 2.8×
-and 2.4×, cuts of 43 % and 31 %, and on 512 is not significant. What varies is the
-noise floor of the survey (0.055–0.088 mm) and the measurement error the alignment
-leaves, not the model's fit (the truth cut stays 63–81 %).
+The trials were sized on their own seed. On other seeds (``python
+benchmarks/bench_hidden_effects.py --only NAME --seeds ...``, measured 2026-12-14):
+``joule`` and ``running_direction`` meet every criterion on all of 520–524;
+``steady_arm_mass`` on 4 of 520–524 and on 508, and the two seeds that miss (509, 522)
+have a share of only 2.6× the floor, below the issue's premise for the test;
+``concentrated_mass`` is the marginal one: its share reaches 3× the floor only on its
+own seed (2.2–2.8× on the others), it meets every criterion on 3 of the seven seeds
+510–512, 520–522 and 524 (510, 511, 521), and on 523 the search is not run (no local
+feature stands out). What varies is the survey's noise floor (0.046–0.12 mm)
+and the measurement error the alignment leaves (up to 1.5× the floor), more than the
+model's fit.
 
 Arcing was also tried where contact loss has a structural cause the model knows (a 6 kg
 steady arm in the line description of truth and model alike, contact loss then after

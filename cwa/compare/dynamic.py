@@ -285,7 +285,8 @@ class SteadyArmMass:
         x_m, mass_kg = point
         low, high = self.mass_range_kg
         factor = float(np.sqrt(2.0))
-        masses = (mass_kg / factor, mass_kg * factor)
+        # rounded, so that ×√2 twice lands on the doubled mass rather than a hair beside it
+        masses = (float(f"{mass_kg / factor:.12g}"), float(f"{mass_kg * factor:.12g}"))
         return tuple((x_m, m) for m in masses if low <= m <= high)
 
     def describe(self, point) -> dict[str, float]:
@@ -341,8 +342,8 @@ class ConcentratedMass:
     :data:`SEARCH_WINDOW_M` where the training residual of the model without the mass
     has the most energy, positions across it every :data:`SEARCH_STEP_M` with
     :data:`SEARCH_START_MASS_KG` (:meth:`search_grid`); then a local search from the
-    best point (:meth:`refine_grid`: half a bin and a bin either side, half and twice
-    the mass) until the best point stays, at most :data:`SEARCH_ROUNDS` rounds. On a
+    best point (:meth:`refine_grid`: half a bin and a bin either side, the mass × and ÷
+    √2 and 2) until the best point stays, at most :data:`SEARCH_ROUNDS` rounds. On a
     survey of at least four windows the window must stand out, its energy
     :data:`SEARCH_MIN_CONTRAST` times the median window's; otherwise the effect is not
     tried.
@@ -432,15 +433,20 @@ class ConcentratedMass:
         return tuple((float(p), float(self.start_mass_kg)) for p in positions)
 
     def refine_grid(self, point, bin_m: float) -> tuple[tuple[float, float], ...]:
-        """Neighbours of ``point``: half a bin and a bin either side, half and twice the mass.
+        """Neighbours of ``point``: half a bin and a bin either side; the mass × and ÷ √2 and 2.
 
         The signature is tied to where the mass is, so a position a bin off misplaces
-        the whole pattern.
+        the whole pattern. Steps of 2 alone reach a far mass in few rounds but leave it
+        up to √2 off (a 15 kg mass was kept as 10 kg); the √2 steps resolve it.
         """
         x_m, mass_kg = point
         low, high = self.mass_range_kg
         moves = tuple((x_m + f * bin_m, mass_kg) for f in (-1.0, -0.5, 0.5, 1.0))
-        masses = tuple((x_m, m) for m in (0.5 * mass_kg, 2.0 * mass_kg) if low <= m <= high)
+        factors = (0.5, 1.0 / np.sqrt(2.0), np.sqrt(2.0), 2.0)
+        # rounded, so that ×√2 twice lands on the doubled mass rather than a hair beside it
+        masses = tuple(
+            (x_m, float(f"{f * mass_kg:.12g}")) for f in factors if low <= f * mass_kg <= high
+        )
         return moves + masses
 
     def describe(self, point) -> dict[str, float]:
