@@ -436,8 +436,10 @@ class ConcentratedMass:
         """Neighbours of ``point``: half a bin and a bin either side; the mass × and ÷ √2 and 2.
 
         The signature is tied to where the mass is, so a position a bin off misplaces
-        the whole pattern. Steps of 2 alone reach a far mass in few rounds but leave it
-        up to √2 off (a 15 kg mass was kept as 10 kg); the √2 steps resolve it.
+        the whole pattern. Steps of 2 reach a far mass in few rounds but can land up to
+        √2 off; the √2 steps resolve the mass on a clean survey (7 kg kept as 7.07 kg,
+        not 5 kg). On a noisy one the training BIC is flat in mass and may still keep
+        a mass √2 off (15 kg kept as 10 kg on the concentrated_mass trial).
         """
         x_m, mass_kg = point
         low, high = self.mass_range_kg
