@@ -247,18 +247,16 @@ def test_a_survey_worn_by_the_model_itself_is_recovered_exactly(tmp_path):
     assert any("no candidate effect" in line for line in summary_lines(result))
 
 
-def test_a_hidden_point_mass_is_found_by_the_search(tmp_path):
-    # Truth: each year the wire loses c × the mechanical loss simulated with a 5 kg mass
-    # at 29 m of the line (survey 9 m). With no noise the search must keep that grid point
-    # (a residual peak, a mass of the grid), and the refit must reproduce the truth
-    # exactly: c·L_base + s·(L_mass − L_base) with s = c.
-    case = tiny_case(tmp_path, current_a=None)
+def _point_mass_survey(case, mass_kg: float, c_true: float):
+    """Noise-free survey of the tiny line (survey 0–19 m) with ``mass_kg`` at 29 m of it.
+
+    Each year the wire loses ``c_true`` × the mechanical loss simulated with the mass.
+    """
     catalogue = builtin_effects()
     x = 0.5 * np.arange(39)
     thickness = [np.full(x.size, 11.5)]
-    c_true = 0.37
     wire = wire_type(case.catenary.wire_type)
-    heavy = dataclasses.replace(case.run_settings, added_cw_masses=((29.0, 5.0),))
+    heavy = dataclasses.replace(case.run_settings, added_cw_masses=((29.0, mass_kg),))
     for _ in range(3):
         loss = wire.nominal_diameter_mm - thickness[-1]
         outcomes = simulate_wires(case, x, [loss], [heavy])[0]
@@ -266,7 +264,17 @@ def test_a_hidden_point_mass_is_found_by_the_search(tmp_path):
             x, case.passes_per_year, loss, wire, outcomes, [(heavy, 1.0)]
         )
         thickness.append(thickness[-1] - c_true * catalogue["mechanical"].loss_mm(interval))
-    series = _in_place(x, thickness)
+    return _in_place(x, thickness)
+
+
+def test_a_hidden_point_mass_is_found_by_the_search(tmp_path):
+    # Truth: each year the wire loses c × the mechanical loss simulated with a 5 kg mass
+    # at 29 m of the line (survey 9 m). With no noise the search must keep that grid point
+    # (a residual peak, a mass of the grid), and the refit must reproduce the truth
+    # exactly: c·L_base + s·(L_mass − L_base) with s = c.
+    case = tiny_case(tmp_path, current_a=None)
+    c_true = 0.37
+    series = _point_mass_survey(case, 5.0, c_true)
     result = compare_survey(series, case, ["mechanical"], candidates=("concentrated_mass",))
     assert result.searched["concentrated_mass"] == {"position_m": 9.0, "mass_kg": 5.0}
     (candidate,) = result.candidates
@@ -282,21 +290,8 @@ def test_the_search_resolves_a_mass_between_factor_two_steps(tmp_path):
     # 5 or 10 kg (a factor 1.4 off); the √2 steps reach 7.07 kg. On noise-free data the
     # kept mass must lie within half a √2 step (2^¼) of the truth.
     case = tiny_case(tmp_path, current_a=None)
-    catalogue = builtin_effects()
-    x = 0.5 * np.arange(39)
-    thickness = [np.full(x.size, 11.5)]
-    wire = wire_type(case.catenary.wire_type)
-    heavy = dataclasses.replace(case.run_settings, added_cw_masses=((29.0, 7.0),))
-    for _ in range(3):
-        loss = wire.nominal_diameter_mm - thickness[-1]
-        outcomes = simulate_wires(case, x, [loss], [heavy])[0]
-        interval = interval_conditions(
-            x, case.passes_per_year, loss, wire, outcomes, [(heavy, 1.0)]
-        )
-        thickness.append(thickness[-1] - 0.37 * catalogue["mechanical"].loss_mm(interval))
-    result = compare_survey(
-        _in_place(x, thickness), case, ["mechanical"], candidates=("concentrated_mass",)
-    )
+    series = _point_mass_survey(case, 7.0, 0.37)
+    result = compare_survey(series, case, ["mechanical"], candidates=("concentrated_mass",))
     found = result.searched["concentrated_mass"]
     assert found["position_m"] == 9.0
     assert abs(np.log(found["mass_kg"] / 7.0)) <= 0.25 * np.log(2.0), found

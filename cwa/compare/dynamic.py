@@ -209,6 +209,11 @@ class RunningDirection:
 #: Masses ``steady_arm_mass`` tries first at every steady arm [kg] [assumed: a
 #: registration arm of light alloy and its clamp weigh a few kilograms, of which about
 #: half moves with the contact wire; the presets carry none, REFERENCE.md §2 gives none].
+def _scaled_kg(mass_kg: float, factor: float) -> float:
+    """``mass_kg · factor`` [kg] to 12 digits, so that ×√2 twice lands on the doubled mass."""
+    return float(f"{mass_kg * factor:.12g}")
+
+
 STEADY_ARM_MASSES_KG = (0.5, 1.0, 2.0, 4.0, 8.0)
 #: Range the local search may reach [kg].
 STEADY_ARM_RANGE_KG = (0.25, 16.0)
@@ -284,9 +289,7 @@ class SteadyArmMass:
         """The mass × and ÷ √2, inside :attr:`mass_range_kg`."""
         x_m, mass_kg = point
         low, high = self.mass_range_kg
-        factor = float(np.sqrt(2.0))
-        # rounded, so that ×√2 twice lands on the doubled mass rather than a hair beside it
-        masses = (float(f"{mass_kg / factor:.12g}"), float(f"{mass_kg * factor:.12g}"))
+        masses = (_scaled_kg(mass_kg, 1.0 / np.sqrt(2.0)), _scaled_kg(mass_kg, np.sqrt(2.0)))
         return tuple((x_m, m) for m in masses if low <= m <= high)
 
     def describe(self, point) -> dict[str, float]:
@@ -445,10 +448,8 @@ class ConcentratedMass:
         low, high = self.mass_range_kg
         moves = tuple((x_m + f * bin_m, mass_kg) for f in (-1.0, -0.5, 0.5, 1.0))
         factors = (0.5, 1.0 / np.sqrt(2.0), np.sqrt(2.0), 2.0)
-        # rounded, so that ×√2 twice lands on the doubled mass rather than a hair beside it
-        masses = tuple(
-            (x_m, float(f"{f * mass_kg:.12g}")) for f in factors if low <= f * mass_kg <= high
-        )
+        masses = tuple((x_m, _scaled_kg(mass_kg, f)) for f in factors)
+        masses = tuple(point for point in masses if low <= point[1] <= high)
         return moves + masses
 
     def describe(self, point) -> dict[str, float]:
