@@ -84,6 +84,10 @@ def test_seed_traffic_bookkeeping():
     assert speed_spread(200, 3).speeds_kmh == (197, 200, 203)
     assert speed_spread(200, 3).weights == pytest.approx((1 / 3,) * 3)
     assert speed_spread(200, 0).speeds_kmh == (200,)
+    # a finer spread: evenly spaced across v ± Δ, equally weighted, mean v
+    five = speed_spread(200, 3, n_speeds=5)
+    np.testing.assert_allclose(five.speeds_kmh, [197, 198.5, 200, 201.5, 203])
+    assert five.weights == pytest.approx((0.2,) * 5)
 
 
 @pytest.mark.parametrize(
@@ -95,6 +99,7 @@ def test_seed_traffic_bookkeeping():
         (lambda: passes_per_month(passes_per_day=1, passes_per_year=1), "either"),
         (lambda: _settings(total_current_a=-1.0), ">= 0 A"),
         (lambda: speed_spread(200, 250), "spread"),
+        (lambda: speed_spread(200, 3, n_speeds=4), "odd"),
     ],
 )
 def test_impossible_values_raise(call, needle):

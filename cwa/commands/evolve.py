@@ -45,6 +45,12 @@ def add_arguments(p) -> None:
         help="half-range D: passes at v-D, v, v+D, equally weighted (default 0: one speed)",
     )
     p.add_argument(
+        "--speed-count",
+        type=int,
+        default=3,
+        help="speeds evenly spread from v-D to v+D, odd (default 3, as the seed did)",
+    )
+    p.add_argument(
         "--current-a", type=float, required=True, help="current collected by each pantograph [A]"
     )
     traffic = p.add_mutually_exclusive_group(required=True)
@@ -167,7 +173,9 @@ def run(args) -> int:
     speed = args.speed_kmh if args.speed_kmh is not None else (preset.speed_kmh if preset else None)
     if speed is None:
         raise InputError("give --speed-kmh (no preset to take the speed from)")
-    speeds = speed_spread(speed, args.speed_spread_kmh)
+    if args.speed_count < 3 or args.speed_count % 2 == 0:
+        raise InputError(f"--speed-count: must be an odd number >= 3, got {args.speed_count}")
+    speeds = speed_spread(speed, args.speed_spread_kmh, args.speed_count)
     if args.bin_length_m is not None and not (
         math.isfinite(args.bin_length_m) and args.bin_length_m > 0
     ):

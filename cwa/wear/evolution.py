@@ -78,8 +78,10 @@ class SpeedDistribution:
             raise InputError(f"speed weights must be positive and sum to 1, got {w.tolist()}")
 
 
-def speed_spread(nominal_kmh: float, spread_kmh: float) -> SpeedDistribution:
-    """Speeds v−Δ, v, v+Δ equally weighted (one speed if Δ = 0), REFERENCE.md §5.
+def speed_spread(nominal_kmh: float, spread_kmh: float, n_speeds: int = 3) -> SpeedDistribution:
+    """``n_speeds`` evenly spaced speeds from v−Δ to v+Δ, equally weighted, REFERENCE.md §5.
+
+    The default three are the seed's v−Δ, v, v+Δ; one speed if Δ = 0.
 
     Parameters
     ----------
@@ -87,6 +89,8 @@ def speed_spread(nominal_kmh: float, spread_kmh: float) -> SpeedDistribution:
         Nominal speed v [km/h].
     spread_kmh : float
         Half-range Δ [km/h], 0 ≤ Δ < v (the seed: 200 ± 3 km/h).
+    n_speeds : int
+        Number of speeds across the spread, odd and ≥ 3 (ignored when Δ = 0).
     """
     if not (math.isfinite(nominal_kmh) and nominal_kmh > 0):
         raise InputError(f"the speed must be a positive number of km/h, got {nominal_kmh:g}")
@@ -94,10 +98,12 @@ def speed_spread(nominal_kmh: float, spread_kmh: float) -> SpeedDistribution:
         raise InputError(
             f"the speed spread must lie in [0, {nominal_kmh:g}) km/h, got {spread_kmh:g}"
         )
+    if not isinstance(n_speeds, int) or n_speeds < 3 or n_speeds % 2 == 0:
+        raise InputError(f"the number of speeds must be an odd integer >= 3, got {n_speeds!r}")
     if spread_kmh == 0:
         return SpeedDistribution((float(nominal_kmh),), (1.0,))
-    speeds = (nominal_kmh - spread_kmh, float(nominal_kmh), nominal_kmh + spread_kmh)
-    return SpeedDistribution(speeds, (1 / 3, 1 / 3, 1 / 3))
+    speeds = tuple(float(v) for v in nominal_kmh + spread_kmh * np.linspace(-1.0, 1.0, n_speeds))
+    return SpeedDistribution(speeds, tuple(1.0 / n_speeds for _ in speeds))
 
 
 def passes_per_month(
