@@ -129,7 +129,7 @@ def print_removal(result: TrialResult, mass_m: float) -> None:
     sys.stdout.flush()
 
 
-def print_seed_sweep(trial: Trial, seeds: list[int], workers: int) -> None:
+def print_seed_sweep(trial: Trial, seeds: list[int], workers: int, model: dict) -> None:
     """The trial on other seeds: the criteria hold or fail with the survey's draws.
 
     A seed whose share falls below 3× the floor does not meet the issue's premise for
@@ -137,7 +137,7 @@ def print_seed_sweep(trial: Trial, seeds: list[int], workers: int) -> None:
     """
     met = premise = met_premise = 0
     for seed in seeds:
-        result = run_trial(dataclasses.replace(trial, seed=seed), workers)
+        result = run_trial(dataclasses.replace(trial, seed=seed), workers, **model)
         print(f"seed {seed:>5} ", end="")
         print_hidden(result)
         ok = result.ranked_first and result.error_falls and result.truth_falls
@@ -169,7 +169,17 @@ def main(argv: list[str] | None = None) -> None:
         help="comma-separated seeds: run every chosen hidden-effect trial on each of them "
         "instead of its own seed, and count the seeds that meet every criterion",
     )
+    parser.add_argument(
+        "--speed-count", type=int, default=3, help="speeds of the base model across its spread"
+    )
+    parser.add_argument(
+        "--wire-profile",
+        choices=("pits", "average"),
+        default="pits",
+        help="how the base model turns each campaign into the simulated wire",
+    )
     args = parser.parse_args(argv)
+    model = dict(speed_count=args.speed_count, wire_profile=args.wire_profile)
     chosen = [n for n in args.only.split(",") if n]
     try:
         seeds = [int(s) for s in args.seeds.split(",") if s]
@@ -180,22 +190,22 @@ def main(argv: list[str] | None = None) -> None:
         if chosen and trial.hidden not in chosen:
             continue
         if seeds:
-            print_seed_sweep(trial, seeds, args.workers)
+            print_seed_sweep(trial, seeds, args.workers, model)
             continue
         try:
-            print_hidden(run_trial(trial, args.workers))
+            print_hidden(run_trial(trial, args.workers, **model))
             if args.truth_offsets:
                 print("  with the truth's campaign offsets:", end=" ")
-                print_hidden(run_trial(trial, args.workers, truth_offsets=True))
+                print_hidden(run_trial(trial, args.workers, truth_offsets=True, **model))
         except InputError as exc:
             # one scenario the library refuses must not hide the figures of the others
             print(f"{trial.hidden:<18} FAILED: {exc}")
     if (not chosen and not seeds) or "removal" in chosen:
         trial = removal_trial()
-        print_removal(run_trial(trial, args.workers), trial.truth.point_masses[0][0])
+        print_removal(run_trial(trial, args.workers, **model), trial.truth.point_masses[0][0])
     if (not chosen and not seeds) or "mass" in chosen:
         trial = mass_trial()
-        result = run_trial(trial, args.workers)
+        result = run_trial(trial, args.workers, **model)
         found = result.comparison.searched.get("concentrated_mass", {})
         print(
             f"mass ({trial.truth.point_masses[0][1]:g} kg at {trial.truth.point_masses[0][0]:g}"
@@ -208,7 +218,7 @@ def main(argv: list[str] | None = None) -> None:
     if args.null_seeds > 0 and ((not chosen and not seeds) or "null" in chosen):
         total = tried = 0
         for trial in null_trials([601 + k for k in range(args.null_seeds)]):
-            result = run_trial(trial, args.workers)
+            result = run_trial(trial, args.workers, **model)
             total += len(result.significant)
             tried += len(result.comparison.candidates)
             print(

@@ -220,27 +220,39 @@ def truth_on_series(made: SyntheticSurvey, series: AlignedSeries) -> np.ndarray:
     return out
 
 
-def compare_case(trial: Trial) -> CompareCase:
-    """The base model a user would set up for the trial's line and traffic."""
+def compare_case(trial: Trial, speed_count: int = 3, wire_profile: str = "pits") -> CompareCase:
+    """The base model a user would set up for the trial's line and traffic.
+
+    ``speed_count`` speeds span the base spread (:func:`cwa.wear.evolution.speed_spread`);
+    ``wire_profile`` is :attr:`cwa.compare.run.CompareCase.wire_profile`.
+    """
     preset = get_preset(trial.preset)
     return CompareCase(
         catenary=preset.catenary,
         pantograph=preset.pantograph,
         run_settings=preset.settings(),
-        speeds=speed_spread(trial.truth.speed_kmh, trial.base_spread_kmh),
+        speeds=speed_spread(trial.truth.speed_kmh, trial.base_spread_kmh, speed_count),
         passes_per_year=12.0 * trial.truth.passes_per_month,
         current_a=trial.truth.current_a,
         wires_per_contact=preset.catenary.contact_wires,
+        wire_profile=wire_profile,
     )
 
 
 def run_trial(
-    trial: Trial, workers: int = 2, directory: Path | None = None, truth_offsets: bool = False
+    trial: Trial,
+    workers: int = 2,
+    directory: Path | None = None,
+    truth_offsets: bool = False,
+    speed_count: int = 3,
+    wire_profile: str = "pits",
 ) -> TrialResult:
     """Synthesise, align, compare and score one trial.
 
     ``truth_offsets`` aligns with the synthesis's own campaign offsets
     (:func:`aligned_survey`); the issue's criteria apply to the default, estimated ones.
+    ``speed_count`` and ``wire_profile`` set the base model's speeds and simulated wire
+    (:func:`compare_case`); the defaults are those of ``cwa compare``.
     """
     start = time.perf_counter()
     made = _synth(trial, trial.truth, workers)
@@ -255,7 +267,7 @@ def run_trial(
         series = aligned_survey(made, Path(tmp), truth_offsets)
     comparison = compare_survey(
         series,
-        compare_case(trial),
+        compare_case(trial, speed_count, wire_profile),
         ["mechanical"],
         candidates=trial.candidates,
         max_workers=workers,

@@ -195,6 +195,7 @@ BAD_EFFECT_FILES = {
         (["--passes-per-day", "100", "--effects", "mechanical,+arcing"], "needs current"),
         (["--passes-per-day", "100", "--survey-offset-m", "45"], "outside the simulated line"),
         (["--passes-per-day", "100", "--effects", "+arcing"], "baseline"),
+        (["--passes-per-day", "100", "--speed-count", "4"], "--speed-count"),
     ],
 )
 def test_bad_input_exits_2_without_output(case_files, tmp_path, capsys, extra, message):

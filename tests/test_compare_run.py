@@ -227,7 +227,7 @@ def test_a_survey_worn_by_the_model_itself_is_recovered_exactly(tmp_path):
     runs = [(case.run_settings, 1.0)]
     for _ in range(2):
         loss = wire.nominal_diameter_mm - thickness[-1]
-        outcomes = simulate_wires(case, x, [loss], [case.run_settings])[0]
+        outcomes = simulate_wires(case, x, [(x, loss)], [case.run_settings])[0]
         interval = interval_conditions(x, case.passes_per_year, loss, wire, outcomes, runs)
         thickness.append(thickness[-1] - c_true * catalogue["mechanical"].loss_mm(interval))
     # the campaigns are in place by construction: no alignment, whose correlation would
@@ -259,7 +259,7 @@ def _point_mass_survey(case, mass_kg: float, c_true: float):
     heavy = dataclasses.replace(case.run_settings, added_cw_masses=((29.0, mass_kg),))
     for _ in range(3):
         loss = wire.nominal_diameter_mm - thickness[-1]
-        outcomes = simulate_wires(case, x, [loss], [heavy])[0]
+        outcomes = simulate_wires(case, x, [(x, loss)], [heavy])[0]
         interval = interval_conditions(
             x, case.passes_per_year, loss, wire, outcomes, [(heavy, 1.0)]
         )

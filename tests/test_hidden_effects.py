@@ -19,30 +19,29 @@ choice: ``steady_arm_mass`` and ``concentrated_mass`` meet every criterion.
 trials too. Three trials miss some criteria; they are strict xfails with the measured
 figures, so that a fix shows as an XPASS:
 
-* ``arcing`` is ranked first but not significant and cuts the RMSE by 10 %: its loss
-  sits in ≈ 10 bins (pits at the contact-loss spots after the supports, up to 3 mm a
-  year), and contact loss is a threshold effect, sensitive to the wire the model runs
-  on (the measured bins: averaged, rounded, aligned) as much as to speed and uplift.
-  The model's arc loss correlates only ≈ 0.5 with the truth's arc share; the steep
-  pits make the measurement error there twice the floor; the block bootstrap SE of
-  the held-out RMSE is 0.046 mm. Measured: with the truth's own speeds, uplift and
-  current in the model the cut is 23 %; evolving the truth on 0.5 m bins instead of
-  0.1 m, 17 %. Bin by bin (held-out year): the model puts its arc loss in the right
-  pits, 6–7 m after each support, but far too little in the deepest (3.2 mm where it
-  predicts 0.46 mm at survey 66.25 m, 2.0 against 0.16 mm at 126.75 m) and some in
-  bins beside them where the truth has none; the fit scales k3 by 3.6e6 against the
-  truth's 1.2e7. Run on the truth's noise-free bin averages instead of the measurement
-  (no rounding, noise or alignment error) the cut is 17 %: the model's contact-loss
-  fraction per bin correlates 0.92 with the truth's, but the arc loss (u times the
-  strip's current, which decays through the inductance in flight) gathers at the
-  onset of each flight, and the model, on 0.5 m averages, puts that onset about a bin
-  upstream of where the truth's narrower pits put it;
+* ``arcing`` is ranked first but not significant and cuts the RMSE by 28 % (truth
+  28 %): its loss sits in ≈ 10 bins (box-shaped pits 0.3–0.7 m long at the
+  contact-loss spots after the supports, up to 3 mm a year), and contact loss is a
+  threshold effect set by the pit edges. Joining the bin averages by straight lines
+  put those edges half a bin early and the cut was 10 %; simulating each campaign's
+  own bins with the pits put back from the bin minima
+  (:mod:`cwa.compare.wire_profile`) gives 28 %, and five or seven model speeds instead
+  of three (``--speed-count``) 34–36 % (truth 37 %). What is left, measured with seven
+  speeds: the model's arc signature correlates 0.86 with the truth's arc loss on the
+  held-out interval but only 0.73 on the first interval, whose pits are a year
+  younger and shallower, so the factor fitted there (5.5e6 × k3) is below the one the
+  held-out interval needs (8.6e6; the truth's 1.2e7), and the held-out arc loss is
+  under-predicted. The block-bootstrap SE of the held-out RMSE is 0.046 mm, since
+  the error sits in those few bins, against a fall of 0.044–0.057 mm. Earlier
+  measurements: with the truth's own speeds, uplift and current in the model (straight
+  lines between averages) the cut was 23 %; evolving the truth on 0.5 m bins instead
+  of 0.1 m, 17 %;
 * ``second_pantograph`` and ``speed_spread`` are ranked first and significant, but the
   heavy traffic that gives them a share of 3× the floor (they change each pass's wear
   by only 10–30 %) makes the wear pattern migrate downstream by 0.2–0.4 m a year;
   the correlation alignment follows the pattern rather than the wire, so the measured
   loss carries an error of 1.8× (spread) and 4.4× (second pantograph) the noise floor
-  and the cuts are 20 % and 15 %. The alignment is not the whole story: aligned with
+  and the cuts are 19 % and 14 %. The alignment is not the whole story: aligned with
   the synthesis's own offsets (``run_trial(..., truth_offsets=True)``, measurement
   error then 0.6× and 0.6× the floor) the cuts are still only 29 % and 32 % (truth
   28 % and 33 %). The model itself misses at this wear: in experiments outside the
@@ -93,12 +92,13 @@ _ALIGNMENT = (
     "(see the module docstring)"
 )
 CUT_MISSES = {
-    "arcing": "arc loss in ≈ 10 contact-loss pits the model places differently: cut 10 %",
-    "second_pantograph": _ALIGNMENT.format(4.4, 15, 29),
-    "speed_spread": _ALIGNMENT.format(1.8, 20, 32),
+    "arcing": "arc loss in ≈ 10 box-shaped pits; the first interval's shallower pits fit "
+    "too small a factor for the held-out one: cut 28 %",
+    "second_pantograph": _ALIGNMENT.format(4.4, 14, 29),
+    "speed_spread": _ALIGNMENT.format(1.8, 19, 32),
 }
 SIGNIFICANCE_MISSES = {
-    "arcing": "ranked first, ΔRMSE 0.016 mm against two bootstrap SE of 0.092 mm",
+    "arcing": "ranked first, ΔRMSE 0.044 mm against two bootstrap SE of 0.092 mm",
 }
 
 
@@ -183,8 +183,8 @@ def test_a_hidden_mass_is_found_by_the_search_when_it_is_a_candidate():
 
     The search must find the mass (within a metre, the mass within a factor of two) and
     rank it first. Its significance is not asserted: a mass changes ≈ 25 of the 1200
-    bins, so it lowers the held-out RMSE of the whole line by 0.016 mm against two
-    bootstrap SE of 0.029 mm (measured), although BIC improves by 800.
+    bins, so it lowers the held-out RMSE of the whole line by 0.018 mm against two
+    bootstrap SE of 0.029 mm (measured), although BIC improves by 700.
     """
     trial = mass_trial()
     result = run_trial(trial)

@@ -74,7 +74,7 @@ def _worn_with(case, mass_kg: float, c_true: float, years: int = 3):
     heavy = dataclasses.replace(case.run_settings, added_steady_arm_mass_kg=mass_kg)
     for _ in range(years):
         loss = wire.nominal_diameter_mm - thickness[-1]
-        outcomes = simulate_wires(case, x, [loss], [heavy])[0]
+        outcomes = simulate_wires(case, x, [(x, loss)], [heavy])[0]
         interval = interval_conditions(
             x, case.passes_per_year, loss, wire, outcomes, [(heavy, 1.0)]
         )

@@ -36,6 +36,13 @@ def add_arguments(p) -> None:
         default=0.0,
         help="half-range D: base traffic at v-D, v, v+D (default 0: one speed)",
     )
+    p.add_argument(
+        "--speed-count",
+        type=int,
+        default=3,
+        help="speeds evenly spread from v-D to v+D, odd (default 3; contact loss and arcing "
+        "are sensitive to speed, and 5-7 average them better)",
+    )
     traffic = p.add_mutually_exclusive_group()
     traffic.add_argument("--passes-per-day", type=float, help="pantograph passes a day")
     traffic.add_argument("--passes-per-year", type=float, help="pantograph passes a year")
@@ -60,6 +67,13 @@ def add_arguments(p) -> None:
         type=float,
         default=None,
         help="model position of the survey's 0 m (default: start of the analysed section)",
+    )
+    p.add_argument(
+        "--wire-profile",
+        choices=("pits", "average"),
+        default="pits",
+        help="simulated wire: each campaign's bins with pits put back from the bin minima "
+        "(default), or the bin averages joined by straight lines",
     )
     p.add_argument("--section", default=None, help="survey section (if it holds several)")
     p.add_argument("--wire", default=None, help="survey wire (if it holds several)")
@@ -92,6 +106,12 @@ def parse_effects(text: str) -> tuple[list[str], list[str]]:
     if not baseline:
         raise InputError(f"--effects {text!r}: name at least one baseline effect")
     return baseline, additions
+
+
+def _speed_count(count: int) -> int:
+    if count < 3 or count % 2 == 0:
+        raise InputError(f"--speed-count: must be an odd number >= 3, got {count}")
+    return count
 
 
 def _series(args):
@@ -197,11 +217,12 @@ def run(args) -> int:
         catenary=catenary,
         pantograph=pantograph,
         run_settings=settings,
-        speeds=speed_spread(speed, args.speed_spread_kmh),
+        speeds=speed_spread(speed, args.speed_spread_kmh, _speed_count(args.speed_count)),
         passes_per_year=per_year,
         current_a=args.current_a,
         survey_offset_m=args.survey_offset_m,
         wires_per_contact=catenary.contact_wires,
+        wire_profile=args.wire_profile,
     )
     series = _series(args)
 

@@ -79,12 +79,16 @@ from cwa.compare.residuals import (
     standard_quantities,
 )
 from cwa.compare.scores import NoiseFloor, yearly_loss_mm, yearly_loss_noise_floor
+from cwa.compare.wire_profile import average_profile, campaign_profile
 from cwa.errors import InputError
 from cwa.sim.model import Catenary, ContactOffset, Pantograph, RunSettings
 from cwa.sim.run import simulate
 from cwa.wear.evolution import SpeedDistribution
 from cwa.wear.per_pass import PassWear, simulated_pass_wear
 from cwa.wire import WireType, wire_type
+
+#: The ways a campaign becomes the simulated wire (:attr:`CompareCase.wire_profile`).
+WIRE_PROFILES = ("pits", "average")
 
 
 @dataclass(frozen=True)
@@ -106,6 +110,10 @@ class CompareCase:
         Model position of the survey's 0 m [m]; default the start of the analysed section.
     wires_per_contact : int
         Contact wires modelled as one.
+    wire_profile : str
+        How a campaign becomes the simulated wire (:mod:`cwa.compare.wire_profile`):
+        ``pits`` (default) its own bins, pits put back from the bin minima; ``average``
+        the bin averages on the common grid joined by straight lines.
     """
 
     catenary: Catenary
@@ -116,6 +124,13 @@ class CompareCase:
     current_a: float | None = None
     survey_offset_m: float | None = None
     wires_per_contact: int = 1
+    wire_profile: str = "pits"
+
+    def __post_init__(self) -> None:
+        if self.wire_profile not in WIRE_PROFILES:
+            raise InputError(
+                f"wire_profile must be one of {', '.join(WIRE_PROFILES)}, got {self.wire_profile!r}"
+            )
 
     @property
     def available(self) -> tuple[str, ...]:
@@ -273,7 +288,7 @@ class Comparison:
 def simulate_wires(
     case: CompareCase,
     position_m,
-    losses_mm: Sequence[np.ndarray],
+    wires: Sequence[tuple[np.ndarray, np.ndarray]],
     settings: Sequence[RunSettings],
     max_workers: int = 1,
     progress: Callable[[int, int], None] | None = None,
@@ -284,10 +299,11 @@ def simulate_wires(
     ----------
     case : CompareCase
     position_m : array_like, shape (bins,)
-        Uniform bin centres in survey coordinates [m].
-    losses_mm : sequence of ndarray, shape (bins,)
-        Thickness loss of each wire (nominal − average thickness) [mm], NaN for gaps;
-        the wear offset of its runs (:func:`wear_offset`).
+        Uniform bin centres in survey coordinates [m]: the bins the wear is counted on.
+    wires : sequence of (ndarray, ndarray)
+        Each wire as (position [m] in survey coordinates, thickness loss [mm]), NaN for
+        gaps (:mod:`cwa.compare.wire_profile`); the wear offset of its runs
+        (:func:`wear_offset`).
     settings : sequence of RunSettings
         The runs, each simulated on every wire.
     max_workers : int
@@ -302,21 +318,15 @@ def simulate_wires(
     """
     position = np.asarray(position_m, dtype=float)
     model_x = model_position_m(position, case.catenary, case.survey_offset_m)
+    shift = float(model_x[0] - position[0]) if position.size else 0.0
     dx = float(np.median(np.diff(position))) if position.size > 1 else 1.0
     edges = np.concatenate([model_x - dx / 2, [model_x[-1] + dx / 2]])
     current = 0.0 if case.current_a is None else float(case.current_a)
     settings = list(settings)
+    offsets = [_wire_offset(x, loss, shift, case.catenary.length_m) for x, loss in wires]
     jobs = [
-        _Job(
-            case.catenary,
-            case.pantograph,
-            s,
-            wear_offset(model_x, np.asarray(loss, dtype=float), case.catenary.length_m),
-            current,
-            edges,
-            case.wires_per_contact,
-        )
-        for loss in losses_mm
+        _Job(case.catenary, case.pantograph, s, offset, current, edges, case.wires_per_contact)
+        for offset in offsets
         for s in settings
     ]
     outcomes = []
@@ -332,9 +342,16 @@ def simulate_wires(
             executor.shutdown(cancel_futures=True)
     n = len(settings)
     return [
-        dict(zip(settings, outcomes[k * n : (k + 1) * n], strict=True))
-        for k in range(len(losses_mm))
+        dict(zip(settings, outcomes[k * n : (k + 1) * n], strict=True)) for k in range(len(wires))
     ]
+
+
+def _wire_offset(position_m, loss_mm, shift_m: float, line_length_m: float) -> ContactOffset:
+    """:func:`wear_offset` of a wire given in survey coordinates, moved by ``shift_m``."""
+    x = np.asarray(position_m, dtype=float) + shift_m
+    loss = np.asarray(loss_mm, dtype=float)
+    inside = (x >= 0.0) & (x <= line_length_m)
+    return wear_offset(x[inside], loss[inside], line_length_m)
 
 
 def interval_conditions(
@@ -517,7 +534,9 @@ def compare_survey(
     variants = {"": base_runs} | {n: r for n, (_, r) in tried.items() if r}
     settings_list = list(dict.fromkeys(s for runs in variants.values() for s, _ in runs))
     losses = [nominal - series.avg_thickness_mm[k] for k in range(n_intervals)]
-    by_settings = simulate_wires(case, position, losses, settings_list, max_workers, progress)
+    profile = campaign_profile if case.wire_profile == "pits" else average_profile
+    wires = [profile(series, k, nominal) for k in range(n_intervals)]
+    by_settings = simulate_wires(case, position, wires, settings_list, max_workers, progress)
     # the wire each interval starts from, gaps bridged as for the simulation
     initial = [
         np.minimum(np.interp(model_x, o.position_m, o.offset_mm), nominal)
@@ -578,7 +597,7 @@ def compare_survey(
             base_runs,
             model_x,
             position,
-            losses,
+            wires,
             by_settings,
             conditions,
             wear_terms,
@@ -721,7 +740,7 @@ def _search(
     base_runs,
     model_x,
     position,
-    losses,
+    wires,
     by_settings,
     conditions,
     wear_terms,
@@ -764,7 +783,7 @@ def _search(
             def report(d: int, t: int) -> None:
                 progress(offset + d, offset + t)
 
-            more = simulate_wires(case, position, losses, new, max_workers, report)
+            more = simulate_wires(case, position, wires, new, max_workers, report)
             done[0] += len(new) * n_intervals
             for k in range(n_intervals):
                 by_settings[k].update(more[k])
