@@ -20,7 +20,10 @@ _COMMANDS = ("analyze", "simulate", "evolve", "synth", "compare", "report")
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse exits with status 2 on usage errors already; keep its one-line message."""
+    """Usage errors: exit status 2 with argparse's one-line message and no usage block."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
 def _available_commands() -> list[str]:

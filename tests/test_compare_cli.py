@@ -71,7 +71,10 @@ def case_files(tmp_path_factory):
 
 
 def _run(capsys, argv):
-    code = main(["compare", *argv])
+    try:
+        code = main(["compare", *argv])
+    except SystemExit as exc:  # argparse's usage errors
+        code = exc.code
     out, err = capsys.readouterr()
     return code, out, err
 
@@ -196,6 +199,7 @@ BAD_EFFECT_FILES = {
         (["--passes-per-day", "100", "--survey-offset-m", "45"], "outside the simulated line"),
         (["--passes-per-day", "100", "--effects", "+arcing"], "baseline"),
         (["--passes-per-day", "100", "--speed-count", "4"], "--speed-count"),
+        (["--passes-per-day", "100", "--wire-profile", "exact"], "invalid choice: 'exact'"),
     ],
 )
 def test_bad_input_exits_2_without_output(case_files, tmp_path, capsys, extra, message):
