@@ -32,7 +32,9 @@ figures, so that a fix shows as an XPASS:
   younger and shallower, so the factor fitted there (5.5e6 × k3) is below the one the
   held-out interval needs (8.6e6; the truth's 1.2e7), and the held-out arc loss is
   under-predicted. The block-bootstrap SE of the held-out RMSE is 0.046 mm, since
-  the error sits in those few bins, against a fall of 0.044–0.057 mm. Earlier
+  the error sits in those few bins, against a fall of 0.044–0.057 mm. On seeds
+  520–524 arcing is ranked first on all five, cuts 1–52 % (truth 2–42 %) and is
+  significant on one (524, which meets every criterion but the truth's 60 %). Earlier
   measurements: with the truth's own speeds, uplift and current in the model (straight
   lines between averages) the cut was 23 %; evolving the truth on 0.5 m bins instead
   of 0.1 m, 17 %;
