@@ -4,7 +4,9 @@ For every pair of consecutive campaigns k → k+1 (issue 5):
 
 1. the line is simulated with year k's measured average-thickness loss as the wear
    offset (seed eq. 14; gaps interpolated, held constant beyond the survey's ends, a
-   negative loss taken as 0), at every speed of the traffic, plus the runs of every
+   negative loss taken as 0), on the campaign's own bins with the pits its bin minima
+   show put back inside the bins (:mod:`cwa.compare.wire_profile`; the bin averages
+   are kept), at every speed of the traffic, plus the runs of every
    dynamic effect (:mod:`cwa.compare.dynamic`); each run is turned into wear per pass
    on the survey's bins (:func:`cwa.wear.per_pass.wear_per_pass`), with the strips'
    current from the two-strip circuit (a one-strip pantograph takes all of it; each
