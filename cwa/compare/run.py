@@ -81,16 +81,13 @@ from cwa.compare.residuals import (
     standard_quantities,
 )
 from cwa.compare.scores import NoiseFloor, yearly_loss_mm, yearly_loss_noise_floor
-from cwa.compare.wire_profile import average_profile, campaign_profile
+from cwa.compare.wire_profile import WIRE_PROFILES
 from cwa.errors import InputError
 from cwa.sim.model import Catenary, ContactOffset, Pantograph, RunSettings
 from cwa.sim.run import simulate
 from cwa.wear.evolution import SpeedDistribution
 from cwa.wear.per_pass import PassWear, simulated_pass_wear
 from cwa.wire import WireType, wire_type
-
-#: The ways a campaign becomes the simulated wire (:attr:`CompareCase.wire_profile`).
-WIRE_PROFILES = ("pits", "average")
 
 
 @dataclass(frozen=True)
@@ -536,7 +533,7 @@ def compare_survey(
     variants = {"": base_runs} | {n: r for n, (_, r) in tried.items() if r}
     settings_list = list(dict.fromkeys(s for runs in variants.values() for s, _ in runs))
     losses = [nominal - series.avg_thickness_mm[k] for k in range(n_intervals)]
-    profile = campaign_profile if case.wire_profile == "pits" else average_profile
+    profile = WIRE_PROFILES[case.wire_profile]
     wires = [profile(series, k, nominal) for k in range(n_intervals)]
     by_settings = simulate_wires(case, position, wires, settings_list, max_workers, progress)
     # the wire each interval starts from, gaps bridged as for the simulation

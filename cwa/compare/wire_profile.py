@@ -140,3 +140,7 @@ def campaign_profile(series: AlignedSeries, k: int, nominal_mm: float):
         nominal_mm - low[ok][order],
         series.sampling_interval_m,
     )
+
+
+#: The ways a campaign becomes the simulated wire, by the name a comparison is given.
+WIRE_PROFILES = {"pits": campaign_profile, "average": average_profile}
