@@ -199,6 +199,8 @@ BAD_EFFECT_FILES = {
         (["--passes-per-day", "100", "--survey-offset-m", "45"], "outside the simulated line"),
         (["--passes-per-day", "100", "--effects", "+arcing"], "baseline"),
         (["--passes-per-day", "100", "--speed-count", "4"], "--speed-count"),
+        (["--passes-per-day", "100", "--speed-kmh", "nan"], "--speed-kmh: must be a positive"),
+        (["--passes-per-day", "100", "--speed-spread-kmh", "170"], "--speed-spread-kmh"),
         (["--passes-per-day", "100", "--wire-profile", "exact"], "invalid choice: 'exact'"),
     ],
 )

@@ -157,8 +157,17 @@ def read_height_irregularity(path: Path | None):
 
 def traffic_speeds(speed_kmh: float, spread_kmh: float, speed_count: int):
     """``--speed-kmh``, ``--speed-spread-kmh`` and ``--speed-count`` as a SpeedDistribution."""
+    import math
+
     from cwa.wear.evolution import speed_spread
 
+    if not (math.isfinite(speed_kmh) and speed_kmh > 0):
+        raise InputError(f"--speed-kmh: must be a positive number of km/h, got {speed_kmh:g}")
+    if not (math.isfinite(spread_kmh) and 0 <= spread_kmh < speed_kmh):
+        raise InputError(
+            f"--speed-spread-kmh: must lie in [0, {speed_kmh:g}) km/h (below --speed-kmh), "
+            f"got {spread_kmh:g}"
+        )
     if speed_count < 3 or speed_count % 2 == 0:
         raise InputError(f"--speed-count: must be an odd number >= 3, got {speed_count}")
     return speed_spread(speed_kmh, spread_kmh, speed_count)

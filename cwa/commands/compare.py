@@ -206,12 +206,13 @@ def run(args) -> int:
     speed = args.speed_kmh if args.speed_kmh is not None else (preset.speed_kmh if preset else None)
     if speed is None:
         raise InputError("give --speed-kmh (no preset to take the speed from)")
+    speeds = traffic_speeds(speed, args.speed_spread_kmh, args.speed_count)
     settings = mesh_settings(preset, speed, args.output_spacing_m, args.element_length_m)
     case = CompareCase(
         catenary=catenary,
         pantograph=pantograph,
         run_settings=settings,
-        speeds=traffic_speeds(speed, args.speed_spread_kmh, args.speed_count),
+        speeds=speeds,
         passes_per_year=per_year,
         current_a=args.current_a,
         survey_offset_m=args.survey_offset_m,
