@@ -308,7 +308,9 @@ def test_summary_names_the_closest_candidate_when_none_is_significant(comparison
     )
     quiet = dataclasses.replace(comparison, candidates=[weak])
     lines = summary_lines(quiet)
-    assert any("no candidate effect" in line for line in lines)
+    # after a ladder the line speaks of candidates beyond the effects already added
+    expected = "no further candidate effect" if len(quiet.ladder) > 1 else "no candidate effect"
+    assert any(line.startswith(expected) for line in lines)
     (closest,) = [line for line in lines if "closest:" in line]
     assert best.effect in closest and "0.0300 mm" in closest
 

@@ -958,9 +958,11 @@ def summary_lines(comparison: Comparison) -> list[str]:
             f"(noise floor {floor:.4f} mm): {effect.signature}"
         )
     else:
+        # after a ladder, "no candidate" would read as if the added effects had not helped
+        which = "no further candidate" if len(comparison.ladder) > 1 else "no candidate"
         lines.append(
-            "no candidate effect lowers the held-out error significantly; the failures "
-            "below stay unexplained (a new effect is yours to write: --effect-file)"
+            f"{which} effect lowers the held-out error significantly; the failures below stay "
+            "unexplained (a new effect is yours to write: --effect-file)"
         )
         closest = comparison.candidates[0] if comparison.candidates else None
         if closest is not None and closest.verdict.delta_rmse_mm > 0:
