@@ -359,3 +359,41 @@ def test_an_effect_with_loss_in_two_calibration_bins_is_not_fitted(tmp_path):
         series, case, ["mechanical"], ["two_bins"], candidates=(), extra_effects=[effect]
     )
     assert any("'two_bins' leaves a loss in only 2 bin(s)" in n for n in chosen.warnings)
+
+
+def test_failure_lines_say_what_the_simulation_shows_there(comparison):
+    """Issue 5 item 2: each failure with mean and minimum force, contact loss and
+    current; a stretch that never lost contact says so instead of 'up to 0.0 %'."""
+    lines = summary_lines(comparison)
+    shown = comparison.failures[:5]
+    assert shown, "the tiny comparison has no failure to describe"
+    for seg in shown:
+        (line,) = [ln for ln in lines if ln.startswith(f"  {seg.start_m:.1f}–{seg.end_m:.1f} m")]
+        assert f"mean force {seg.simulated['mean_force_n']['mean']:.0f} N" in line
+        assert f"min {seg.simulated['min_force_n']['min']:.0f} N" in line
+        worst = seg.simulated["contact_loss_fraction"]["max"]
+        assert ("no contact loss" in line) == (worst == 0)
+        current = seg.simulated["current_a"]["mean"]
+        assert (f"mean current {current:.0f} A" in line) == (current > 0)
+
+
+@pytest.mark.parametrize(
+    "after_mm, words",
+    [
+        (0.1, "lowers the held-out RMSE from 0.2000 to 0.1000 mm"),
+        (0.3, "raises the held-out RMSE from 0.2000 to 0.3000 mm"),
+        (0.20000004, "leaves the held-out RMSE at 0.2000 mm"),
+    ],
+)
+def test_a_ladder_step_reads_as_what_the_numbers_say(comparison, after_mm, words):
+    from cwa.compare.run import explain_step
+
+    base, step = comparison.ladder[0], comparison.ladder[1]
+
+    def at(rung, rmse_mm):
+        scores = dataclasses.replace(rung.result.scores, rmse_mm=rmse_mm)
+        return dataclasses.replace(rung, result=dataclasses.replace(rung.result, scores=scores))
+
+    sentence = explain_step(comparison, at(step, after_mm), at(base, 0.2))
+    assert words in sentence
+    assert sentence.startswith(f"adding {step.added} ")

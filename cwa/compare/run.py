@@ -914,14 +914,19 @@ def _searched_words(comparison: Comparison, name: str) -> str:
 def explain_step(comparison: Comparison, rung: LadderRung, previous: LadderRung) -> str:
     """One plain sentence on what adding ``rung.added`` did and what it stands for."""
     before, after = previous.result.scores.rmse_mm, rung.result.scores.rmse_mm
-    verb = "lowers" if after < before else "does not lower"
     floor = comparison.noise.pair_mm[-1]
     effect = comparison.effects[rung.added]
     verdict = "significant" if rung.verdict.significant else "not significant"
     where = _searched_words(comparison, rung.added)
+    if f"{before:.4f}" == f"{after:.4f}":
+        # "lowers it from 0.1912 to 0.1912 mm" would read as a contradiction
+        change = f"leaves the held-out RMSE at {after:.4f} mm"
+    else:
+        verb = "lowers" if after < before else "raises"
+        change = f"{verb} the held-out RMSE from {before:.4f} to {after:.4f} mm"
     return (
-        f"adding {rung.added}{where} {verb} the held-out RMSE from {before:.4f} to {after:.4f} mm "
-        f"(noise floor {floor:.4f} mm; {verdict}): {effect.physics}"
+        f"adding {rung.added}{where} {change} (noise floor {floor:.4f} mm; {verdict}): "
+        f"{effect.physics}"
     )
 
 
@@ -932,7 +937,10 @@ def _simulated_words(simulated: Mapping[str, Mapping[str, float]]) -> str:
     if "min_force_n" in simulated:
         parts.append(f"min {simulated['min_force_n']['min']:.0f} N")
     if "contact_loss_fraction" in simulated:
-        parts.append(f"contact loss up to {100 * simulated['contact_loss_fraction']['max']:.1f} %")
+        worst = simulated["contact_loss_fraction"]["max"]
+        parts.append(f"contact loss up to {100 * worst:.1f} %" if worst > 0 else "no contact loss")
+    if "current_a" in simulated and simulated["current_a"]["mean"] > 0:
+        parts.append(f"mean current {simulated['current_a']['mean']:.0f} A per strip and wire")
     return "; simulated " + ", ".join(parts) if parts else ""
 
 
