@@ -43,7 +43,19 @@ figures, so that a fix shows as an XPASS:
   and significant on none, with cuts of 8–44 % (truth 7–47 %); there its share is
   1.9–2.9× the floor, below the issue's premise (with the arc term on u·I it was
   significant on one, 524). Earlier measurements: a truth evolved on 0.5 m bins
-  instead of 0.1 m, 17 %;
+  instead of 0.1 m, 17 %. Where the error sits: with arcing added, 94 % (first
+  interval) and 84 % (held out) of the squared error against the truth lies in five
+  bins, the pits 6–7 m after each support, which lose 1.4–3.2 mm a year, and where
+  the measured loss is up to 1.6 mm off the true one. No scenario spreads the arc
+  loss wider in this model: in one pass on an unworn wire the whole pantograph
+  leaves the wire in at most 0.8 % of the C440 bins (180–250 km/h, static force
+  40–90 N, a worn texture of up to 0.4 mm RMS on the wire; 1.4 % for a trailing
+  pantograph at 190–220 km/h) and in at most 1.8 % on the one-strip lines (EN 50318 and 2015
+  benchmark at 250–320 km/h, the Dutch line at 120–160 km/h, uplift down to 40 %).
+  A wider spread, 196 ± 8 km/h in truth and model, gave a share of 2.6× and cuts of
+  28 % (truth 33 %) with five model speeds. Evaluating the wear terms on 0.1 m
+  sub-bins of the survey bins left the cut at 27 % (and moved the concentrated-mass
+  search to 14 kg, truth cut 59 %), so it was not kept;
 * ``second_pantograph`` and ``speed_spread`` are ranked first and significant, but the
   heavy traffic that gives them a share of 3× the floor (they change each pass's wear
   by only 10–30 %) makes the wear pattern migrate downstream by 0.2–0.4 m a year;
