@@ -21,6 +21,7 @@ import sys
 from pathlib import Path
 
 from cwa.commands._case import add_case_arguments, load_case, mesh_settings, traffic_speeds
+from cwa.commands._progress import simulation_progress
 from cwa.errors import InputError
 
 HELP = "Compare the wear model with a survey: error, failures, missing effects, error ladder."
@@ -129,21 +130,6 @@ def _series(args):
     return chosen[0]
 
 
-def _progress_bar():
-    if not sys.stderr.isatty():
-        return None, None
-    from tqdm import tqdm
-
-    bar = tqdm(unit="sim", desc="compare", file=sys.stderr, leave=False)
-
-    def update(done: int, planned: int) -> None:
-        bar.total = planned
-        bar.n = done
-        bar.refresh()
-
-    return bar, update
-
-
 def _residual_table(comparison):
     import pandas as pd
 
@@ -221,8 +207,7 @@ def run(args) -> int:
     )
     series = _series(args)
 
-    bar, update = _progress_bar()
-    try:
+    with simulation_progress("compare") as update:
         comparison = compare_survey(
             series,
             case,
@@ -232,9 +217,6 @@ def run(args) -> int:
             max_workers=args.workers,
             progress=update,
         )
-    finally:
-        if bar is not None:
-            bar.close()
 
     from cwa.compare.locations import structure_positions
     from cwa.outputs import output_folder

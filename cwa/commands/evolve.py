@@ -28,6 +28,7 @@ from cwa.commands._case import (
     survey_thickness_loss,
     traffic_speeds,
 )
+from cwa.commands._progress import simulation_progress
 from cwa.errors import InputError
 
 HELP = "Evolve contact-wire wear over months of traffic (simulate, wear per pass, repeat)."
@@ -124,21 +125,6 @@ def _irregularity(args, catenary):
     return read_height_irregularity(path), {"kind": "file", "path": str(path)}
 
 
-def _progress_bar(total: int):
-    if not sys.stderr.isatty():
-        return None, None
-    from tqdm import tqdm
-
-    bar = tqdm(total=total, unit="sim", desc="evolve", file=sys.stderr, leave=False)
-
-    def update(done: int, planned: int) -> None:
-        bar.total = planned
-        bar.n = done
-        bar.refresh()
-
-    return bar, update
-
-
 def _write_table(df, path: Path, fmt: str) -> None:
     if fmt == "csv":
         df.to_csv(path, index=False)
@@ -168,7 +154,8 @@ def run(args) -> int:
     if not isinstance(args.workers, int) or args.workers < 1:
         raise InputError(f"--workers: must be a positive integer, got {args.workers}")
     monthly = passes_per_month(args.passes_per_day, args.passes_per_year)
-    ends = interval_ends_months(args.interval_months, args.months)
+    # checked here, before any output: an interval longer than the horizon is an error
+    interval_ends_months(args.interval_months, args.months)
     preset, catenary, pantograph = load_case(args.preset, args.config)
     speed = args.speed_kmh if args.speed_kmh is not None else (preset.speed_kmh if preset else None)
     if speed is None:
@@ -214,12 +201,11 @@ def run(args) -> int:
         for k, v in vars(args).items()
         if not k.startswith("_") and k != "command"
     }
-    bar, update = _progress_bar(ends.size * len(speeds.speeds_kmh))
     start = time.perf_counter()
     with output_folder(args.out, "evolve", inputs, parameters) as folder:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", ExtrapolationWarning)
-            try:
+            with simulation_progress("evolve") as update:
                 result = evolve_wear(
                     catenary,
                     pantograph,
@@ -230,9 +216,6 @@ def run(args) -> int:
                     max_workers=args.workers,
                     progress=update,
                 )
-            finally:
-                if bar is not None:
-                    bar.close()
         messages = list(dict.fromkeys(str(w.message) for w in caught))
         for message in messages:
             print(f"cwa evolve: warning: {message}", file=sys.stderr)

@@ -18,6 +18,7 @@ import time
 from pathlib import Path
 
 from cwa.commands._case import add_case_arguments, load_case, mesh_settings
+from cwa.commands._progress import simulation_progress
 from cwa.errors import InputError
 
 HELP = "Generate a synthetic thickness survey (with its truth) from a truth model."
@@ -113,21 +114,6 @@ def truth_path(survey_path: Path) -> Path:
     return survey_path.with_name(survey_path.stem + ".truth.json")
 
 
-def _progress_bar(quiet: bool):
-    if quiet or not sys.stderr.isatty():
-        return None, None
-    from tqdm import tqdm
-
-    bar = tqdm(unit="sim", desc="synth", file=sys.stderr, leave=False)
-
-    def update(done: int, planned: int) -> None:
-        bar.total = planned
-        bar.n = done
-        bar.refresh()
-
-    return bar, update
-
-
 def run(args) -> int:
     from cwa.synth import ARC_K3_FACTOR, TruthSettings, synthesize_survey, truth_terms
     from cwa.wear.evolution import passes_per_month
@@ -167,9 +153,8 @@ def run(args) -> int:
         preset, args.speed_kmh, args.output_spacing_m, args.element_length_m
     )
 
-    bar, update = _progress_bar(args.quiet)
     start = time.perf_counter()
-    try:
+    with simulation_progress("synth", quiet=args.quiet) as update:
         result = synthesize_survey(
             catenary,
             pantograph,
@@ -179,9 +164,6 @@ def run(args) -> int:
             max_workers=args.workers,
             progress=update,
         )
-    finally:
-        if bar is not None:
-            bar.close()
     record = result.truth.to_dict()
     record["preset"] = args.preset
     record["config"] = None if args.config is None else str(args.config)
