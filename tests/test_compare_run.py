@@ -15,13 +15,12 @@ from cwa.compare.run import (
     MIN_TRAINING_BINS,
     CompareCase,
     compare_survey,
-    diagnosis_dict,
     interval_conditions,
     simulate_wires,
-    summary_lines,
     wear_offset,
 )
 from cwa.compare.scores import loss_scores
+from cwa.compare.summary import diagnosis_dict, explain_step, summary_lines
 from cwa.errors import InputError
 from cwa.sim.model import RunSettings
 from cwa.sim.toml_io import read_case_toml
@@ -386,8 +385,6 @@ def test_failure_lines_say_what_the_simulation_shows_there(comparison):
     ],
 )
 def test_a_ladder_step_reads_as_what_the_numbers_say(comparison, after_mm, words):
-    from cwa.compare.run import explain_step
-
     base, step = comparison.ladder[0], comparison.ladder[1]
 
     def at(rung, rmse_mm):

@@ -10,7 +10,8 @@ from test_compare_run import _in_place, tiny_case
 
 from cwa.compare.dynamic import STEADY_ARM_MASSES_KG, dynamic_effects
 from cwa.compare.effects import builtin_effects
-from cwa.compare.run import compare_survey, interval_conditions, simulate_wires, summary_lines
+from cwa.compare.run import compare_survey, interval_conditions, simulate_wires
+from cwa.compare.summary import summary_lines
 from cwa.errors import InputError
 from cwa.sim.assembly import assemble, build_mesh
 from cwa.sim.model import RunSettings

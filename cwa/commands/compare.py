@@ -170,7 +170,8 @@ def _ladder_table(comparison):
 
 def run(args) -> int:
     from cwa.compare.effects import load_effect_file
-    from cwa.compare.run import CompareCase, compare_survey, diagnosis_dict, summary_lines
+    from cwa.compare.run import CompareCase, compare_survey
+    from cwa.compare.summary import diagnosis_dict, summary_lines
     from cwa.wear.evolution import MONTHS_PER_YEAR, passes_per_month
 
     baseline, additions = parse_effects(args.effects)

@@ -65,7 +65,7 @@ from cwa.compare.residuals import (
     residual_spectrum,
     standard_quantities,
 )
-from cwa.compare.run import CompareCase, Comparison, compare_survey, diagnosis_dict
+from cwa.compare.run import CompareCase, Comparison, compare_survey
 from cwa.compare.scores import (
     LossScores,
     NoiseFloor,
@@ -74,6 +74,7 @@ from cwa.compare.scores import (
     yearly_loss_mm,
     yearly_loss_noise_floor,
 )
+from cwa.compare.summary import diagnosis_dict, summary_lines
 
 __all__ = [
     "CompareCase",
@@ -81,6 +82,7 @@ __all__ = [
     "DynamicEffect",
     "compare_survey",
     "diagnosis_dict",
+    "summary_lines",
     "dynamic_effects",
     "BinarisedForce",
     "Candidate",

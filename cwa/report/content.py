@@ -722,7 +722,7 @@ def _appendix(findings, settings, source: ReportInput, with_figures, comparison=
 
 def _model_section(comparison, structure) -> Section:
     """Model against the surveys: error ladder, candidate effects, failures, residual map."""
-    from cwa.compare.run import summary_lines
+    from cwa.compare.summary import summary_lines
     from cwa.report.compare_figures import compare_figures
 
     sec = Section("model", "5. Model comparison")

@@ -1,0 +1,226 @@
+"""A comparison in plain words and as plain JSON-ready values (``diagnosis.json``).
+
+The words are what ``cwa compare`` prints and the report quotes: the baseline against
+the noise floor, what each added effect did and the mechanism it stands for (the error
+ladder), the best candidate or that none helps, and the failures with what the
+simulation shows there. :func:`diagnosis_dict` holds all of it, positions in survey
+metres. Nothing here computes: every number comes from
+:class:`cwa.compare.run.Comparison`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+from cwa.compare.calibration import LadderRung
+from cwa.compare.run import Comparison
+
+
+def _number(value: float) -> float | None:
+    return float(value) if math.isfinite(value) else None
+
+
+def _model(rung: LadderRung) -> dict:
+    result = rung.result
+    return {
+        "effects": list(rung.effects),
+        "coefficients": dict(zip(rung.effects, map(float, result.coefficients), strict=True)),
+        "rmse_mm": float(result.scores.rmse_mm),
+        "rmse_se_mm": float(result.rmse_se_mm),
+        "r2": _number(result.scores.r2),
+        "bias_mm": float(result.scores.bias_mm),
+        "in_sample": bool(result.in_sample),
+        "spatial_cv_rmse_mm": _number(result.spatial_cv_rmse_mm),
+        "bic": float(result.bic),
+    }
+
+
+def _searched_words(comparison: Comparison, name: str) -> str:
+    """`` (searched: mass_kg 5.66)`` for a searched effect, "" otherwise."""
+    found = comparison.searched.get(name)
+    if not found:
+        return ""
+    return " (searched: " + ", ".join(f"{k} {round(v, 2):g}" for k, v in found.items()) + ")"
+
+
+def explain_step(comparison: Comparison, rung: LadderRung, previous: LadderRung) -> str:
+    """One plain sentence on what adding ``rung.added`` did and what it stands for."""
+    before, after = previous.result.scores.rmse_mm, rung.result.scores.rmse_mm
+    floor = comparison.noise.pair_mm[-1]
+    effect = comparison.effects[rung.added]
+    verdict = "significant" if rung.verdict.significant else "not significant"
+    where = _searched_words(comparison, rung.added)
+    if f"{before:.4f}" == f"{after:.4f}":
+        # "lowers it from 0.1912 to 0.1912 mm" would read as a contradiction
+        change = f"leaves the held-out RMSE at {after:.4f} mm"
+    else:
+        verb = "lowers" if after < before else "raises"
+        change = f"{verb} the held-out RMSE from {before:.4f} to {after:.4f} mm"
+    return (
+        f"adding {rung.added}{where} {change} (noise floor {floor:.4f} mm; {verdict}): "
+        f"{effect.physics}"
+    )
+
+
+def _simulated_words(simulated: Mapping[str, Mapping[str, float]]) -> str:
+    parts = []
+    if "mean_force_n" in simulated:
+        parts.append(f"mean force {simulated['mean_force_n']['mean']:.0f} N")
+    if "min_force_n" in simulated:
+        parts.append(f"min {simulated['min_force_n']['min']:.0f} N")
+    if "contact_loss_fraction" in simulated:
+        worst = simulated["contact_loss_fraction"]["max"]
+        parts.append(f"contact loss up to {100 * worst:.1f} %" if worst > 0 else "no contact loss")
+    if "current_a" in simulated and simulated["current_a"]["mean"] > 0:
+        parts.append(f"mean current {simulated['current_a']['mean']:.0f} A per strip and wire")
+    return "; simulated " + ", ".join(parts) if parts else ""
+
+
+def summary_lines(comparison: Comparison) -> list[str]:
+    """The comparison in plain words, one finding a line."""
+    base = comparison.ladder[0]
+    floor = comparison.noise.pair_mm[-1]
+    lines = [
+        f"baseline {' + '.join(base.effects)}: held-out RMSE {base.result.scores.rmse_mm:.4f} mm"
+        f", R² {base.result.scores.r2:.3f} (noise floor {floor:.4f} mm)"
+    ]
+    for previous, rung in zip(comparison.ladder[:-1], comparison.ladder[1:], strict=True):
+        lines.append(explain_step(comparison, rung, previous))
+
+    helpful = [c for c in comparison.candidates if c.verdict.significant]
+    if helpful:
+        best = helpful[0]
+        effect = comparison.effects[best.effect]
+        where = _searched_words(comparison, best.effect)
+        lines.append(
+            f"best candidate: adding {best.effect}{where} lowers the held-out RMSE from "
+            f"{comparison.final.result.scores.rmse_mm:.4f} to {best.rmse_mm:.4f} mm "
+            f"(noise floor {floor:.4f} mm): {effect.signature}"
+        )
+    else:
+        # after a ladder, "no candidate" would read as if the added effects had not helped
+        which = "no further candidate" if len(comparison.ladder) > 1 else "no candidate"
+        lines.append(
+            f"{which} effect lowers the held-out error significantly; the failures below stay "
+            "unexplained (a new effect is yours to write: --effect-file)"
+        )
+        closest = comparison.candidates[0] if comparison.candidates else None
+        if closest is not None and closest.verdict.delta_rmse_mm > 0:
+            # worth a look even so: a local effect moves the RMSE of the whole line little
+            where = _searched_words(comparison, closest.effect)
+            lines.append(
+                f"  closest: {closest.effect}{where} lowers it from "
+                f"{comparison.final.result.scores.rmse_mm:.4f} to {closest.rmse_mm:.4f} mm, "
+                f"less than two bootstrap SE ({closest.verdict.two_se_mm:.4f} mm)"
+            )
+    lines.append(f"{len(comparison.failures)} stretch(es) where the residual is significant")
+    for seg in comparison.failures[:5]:
+        lines.append(
+            f"  {seg.start_m:.1f}–{seg.end_m:.1f} m ({seg.location_class}): residual "
+            f"{seg.residual_mm:+.3f} mm{_simulated_words(seg.simulated)}"
+        )
+    if len(comparison.failures) > 5:
+        lines.append(f"  … and {len(comparison.failures) - 5} more in diagnosis.json")
+    return lines
+
+
+def diagnosis_dict(comparison: Comparison) -> dict:
+    """Everything of a comparison as plain JSON-ready values (positions in survey metres)."""
+    floor = float(comparison.noise.pair_mm[-1])
+    ladder = []
+    for i, rung in enumerate(comparison.ladder):
+        entry = {"added": rung.added, **_model(rung)}
+        if rung.verdict is not None:
+            entry["significant"] = bool(rung.verdict.significant)
+            entry["explanation"] = explain_step(comparison, rung, comparison.ladder[i - 1])
+            entry["mechanism"] = comparison.effects[rung.added].physics
+        ladder.append(entry)
+    spectrum = comparison.spectrum
+    return {
+        "baseline": _model(comparison.ladder[0]),
+        "final_model": _model(comparison.final),
+        "noise_floor_mm": floor,
+        "noise_floor_per_pair_mm": {
+            f"{a}-{b}": float(v)
+            for (a, b), v in zip(comparison.year_pairs, comparison.noise.pair_mm, strict=True)
+        },
+        "ladder": ladder,
+        "candidates": [
+            {
+                "effect": c.effect,
+                "rmse_mm": float(c.rmse_mm),
+                "delta_rmse_mm": float(c.verdict.delta_rmse_mm),
+                "two_se_mm": float(c.verdict.two_se_mm),
+                "score": float(c.verdict.delta_criterion),
+                "criterion": c.verdict.criterion,
+                "significant": bool(c.verdict.significant),
+                "signature": comparison.effects[c.effect].signature,
+                **(
+                    {"searched": dict(comparison.searched[c.effect])}
+                    if c.effect in comparison.searched
+                    else {}
+                ),
+            }
+            for c in comparison.candidates
+        ],
+        "not_tried": dict(comparison.not_tried),
+        "alignment_check_m": {str(y): float(v) for y, v in comparison.alignment_check_m.items()},
+        "noise_floor_with_alignment_check_mm": (
+            None
+            if comparison.noise_with_alignment_check is None
+            else float(comparison.noise_with_alignment_check.pair_mm[-1])
+        ),
+        "unexplained": not any(c.verdict.significant for c in comparison.candidates),
+        "failures": [
+            {
+                "start_m": float(s.start_m),
+                "end_m": float(s.end_m),
+                "peak_m": float(s.peak_m),
+                "residual_mm": float(s.residual_mm),
+                "location_class": s.location_class,
+                "simulated": {
+                    q: {k: _number(v) for k, v in stats.items()} for q, stats in s.simulated.items()
+                },
+            }
+            for s in comparison.failures
+        ],
+        "binarisation": [
+            {
+                "years": [int(a), int(b)],
+                "threshold_n": float(o.threshold_n),
+                "occurrence_rate": float(o.occurrence_rate),
+                "high_near_severe": _number(o.high_near_severe),
+                "severe_near_high": _number(o.severe_near_high),
+                "n_high": int(o.n_high),
+                "n_severe": int(o.n_severe),
+            }
+            for (a, b), o in zip(comparison.year_pairs, comparison.overlap, strict=True)
+        ],
+        "residual_by_class": {
+            name: {
+                "n_bins": s.n_bins,
+                "mean_mm": _number(s.mean_mm),
+                "rms_mm": _number(s.rms_mm),
+                "std_mm": _number(s.std_mm),
+            }
+            for name, s in comparison.by_class.items()
+        },
+        "residual_psd_peaks": (
+            []
+            if spectrum is None
+            else [
+                {
+                    "frequency_per_m": float(p.frequency_per_m),
+                    "wavelength_m": float(1.0 / p.frequency_per_m),
+                    "structure": p.structure,
+                }
+                for p in spectrum.peaks
+            ]
+        ),
+        "residual_correlations": {
+            name: {"r": _number(c.r), "n_bins": c.n_bins}
+            for name, c in comparison.correlations.items()
+        },
+        "warnings": list(comparison.warnings),
+    }
