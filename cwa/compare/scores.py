@@ -63,8 +63,9 @@ and the correlation alignment follows the pattern, not the wire. Nothing in the
 thickness alone tells that movement from a position offset of the campaign (the
 pattern moves as one: aligned on texture of 3, 7.5, 15 or 40 m, or on either half of
 the line alone, the campaigns of the trial surveys agree within 0.07 m while their
-true offset error is 0.1–0.5 m), so the floor does not include it: on the heavily worn hidden-effect surveys (:mod:`cwa.trials`,
-the pattern moving up to 0.2 m a year) the actual error is up to 4.7× the floor. The
+true offset error is 0.1–0.5 m), so the floor does not include it: on the heavily
+worn hidden-effect surveys (:mod:`cwa.trials`, the pattern moving up to 0.2 m a year)
+the actual error is up to 4.7× the floor. The
 comparison estimates the movement from the base model's forecast
 (:func:`cwa.compare.run.forecast_alignment_check`, passed here as
 ``relative_shift_m``) and reports that floor beside this one. Arc pits narrower than a
