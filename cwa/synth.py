@@ -94,6 +94,7 @@ from cwa.wear.evolution import (
     SpeedDistribution,
     evolve_wear,
 )
+from cwa.wear.irregularity import installation_irregularity
 from cwa.wear.per_pass import bin_edges_m
 from cwa.wear.terms import ArcingWear, WearTerm
 from cwa.wire import wire_type
@@ -194,6 +195,13 @@ class TruthSettings:
         analysed section).
     steady_arm_mass_kg : float
         Mass added to every steady arm's in the truth [kg] (``steady_arm_mass``), >= 0.
+    height_irregularity_rms_mm : float
+        RMS of the line's installation height irregularity [mm], >= 0 (0: none), the
+        documented profile of :func:`cwa.wear.irregularity.installation_irregularity`
+        with its default seed (:func:`truth_height_irregularity`). Part of the line,
+        not a hidden effect: a comparison is given the same profile, as a user would
+        take it from the measuring coach's height record (``cwa compare
+        --height-irregularity RMS``).
     first_year : int
         Year label of the first campaign.
     """
@@ -209,6 +217,7 @@ class TruthSettings:
     arc_k3_factor: float = ARC_K3_FACTOR
     point_masses: tuple[tuple[float, float], ...] = ()
     steady_arm_mass_kg: float = 0.0
+    height_irregularity_rms_mm: float = 0.0
     first_year: int = 2021
 
     def __post_init__(self) -> None:
@@ -237,6 +246,9 @@ class TruthSettings:
             raise InputError(f"arc_k3_factor must be > 0, got {self.arc_k3_factor}")
         if not (math.isfinite(self.steady_arm_mass_kg) and self.steady_arm_mass_kg >= 0):
             raise InputError(f"the steady-arm mass must be >= 0 kg, got {self.steady_arm_mass_kg}")
+        rms = self.height_irregularity_rms_mm
+        if not (math.isfinite(rms) and rms >= 0):
+            raise InputError(f"the height irregularity's RMS must be >= 0 mm, got {rms}")
         # positions are checked against the line in :func:`synthesize_survey`
         object.__setattr__(self, "point_masses", point_masses(self.point_masses, math.inf))
 
@@ -525,6 +537,7 @@ def synthesize_survey(
             settings,
             evolution_settings,
             initial_thickness_loss=ContactOffset(fine_position, initial),
+            height_irregularity=truth_height_irregularity(catenary, truth),
             terms=terms,
             max_workers=max_workers,
             progress=progress,
@@ -600,6 +613,7 @@ def synthesize_survey(
             {"position_m": float(x_m), "mass_kg": float(m)} for x_m, m in truth.point_masses
         ],
         "added_steady_arm_mass_kg": truth.steady_arm_mass_kg,
+        "height_irregularity_rms_mm": truth.height_irregularity_rms_mm,
         "nominal_current_a": truth.current_a,
         "current_a": current_a,
         "current_factor": current_factor,
@@ -628,6 +642,15 @@ def synthesize_survey(
         record=record,
     )
     return SyntheticSurvey(pd.concat(rows, ignore_index=True), truth_out, evolution)
+
+
+def truth_height_irregularity(catenary: Catenary, truth: TruthSettings) -> ContactOffset | None:
+    """The truth's installation height irregularity along the line [mm], or None."""
+    if truth.height_irregularity_rms_mm == 0:
+        return None
+    return installation_irregularity(
+        catenary.length_m, catenary.span_m, truth.height_irregularity_rms_mm
+    )
 
 
 def _term_parameters(term: WearTerm) -> dict:

@@ -44,7 +44,12 @@ from cwa.compare.run import CompareCase, Comparison, compare_survey
 from cwa.compare.scores import loss_scores
 from cwa.sim.presets import get_preset
 from cwa.survey import read_survey
-from cwa.synth import SyntheticSurvey, TruthSettings, synthesize_survey
+from cwa.synth import (
+    SyntheticSurvey,
+    TruthSettings,
+    synthesize_survey,
+    truth_height_irregularity,
+)
 from cwa.wear.evolution import speed_spread
 
 #: Campaigns of every trial: three intervals, two to calibrate on and one to score.
@@ -75,6 +80,8 @@ class Trial:
     seed : int
     candidates : tuple of str or None
         Effects tried; None for the whole catalogue but the base model's.
+    speed_count : int
+        Speeds of the base model across its spread (``cwa compare --speed-count``).
     """
 
     hidden: str
@@ -84,6 +91,7 @@ class Trial:
     base_spread_kmh: float
     seed: int
     candidates: tuple[str, ...] | None = None
+    speed_count: int = 3
 
 
 def twin_of(truth: TruthSettings, hidden: str) -> TruthSettings:
@@ -236,6 +244,7 @@ def compare_case(trial: Trial, speed_count: int = 3, wire_profile: str = "pits")
         current_a=trial.truth.current_a,
         wires_per_contact=preset.catenary.contact_wires,
         wire_profile=wire_profile,
+        height_irregularity=truth_height_irregularity(preset.catenary, trial.truth),
     )
 
 
@@ -244,16 +253,18 @@ def run_trial(
     workers: int = 2,
     directory: Path | None = None,
     truth_offsets: bool = False,
-    speed_count: int = 3,
+    speed_count: int | None = None,
     wire_profile: str = "pits",
 ) -> TrialResult:
     """Synthesise, align, compare and score one trial.
 
     ``truth_offsets`` aligns with the synthesis's own campaign offsets
     (:func:`aligned_survey`); the issue's criteria apply to the default, estimated ones.
-    ``speed_count`` and ``wire_profile`` set the base model's speeds and simulated wire
-    (:func:`compare_case`); the defaults are those of ``cwa compare``.
+    ``speed_count`` (default: the trial's) and ``wire_profile`` set the base model's
+    speeds and simulated wire (:func:`compare_case`).
     """
+    if speed_count is None:
+        speed_count = trial.speed_count
     start = time.perf_counter()
     made = _synth(trial, trial.truth, workers)
     share = float("nan")
@@ -304,6 +315,15 @@ def catalogue_without(*names: str) -> tuple[str, ...]:
     return tuple(n for n in every if n not in names and n != "mechanical")
 
 
+#: The arcing trial's line: a C440 in poor condition, with an installation height
+#: irregularity of this RMS [mm] (the documented profile, cwa.wear.irregularity; "high"
+#: is 4 mm), which the comparison is given as measured; the truth's factor on k3 [-];
+#: the base model's speeds across 200 ± 3 km/h (``--speed-count``).
+ARCING_IRREGULARITY_RMS_MM = 3.0
+ARCING_K3_FACTOR = 5.0e6
+ARCING_SPEED_COUNT = 5
+
+
 #: Removal trial: a mass hidden at this survey position [m] (between two droppers) [kg].
 REMOVAL_MASS = (313.6, 10.0)
 
@@ -339,12 +359,17 @@ def standard_trials() -> list[Trial]:
     floor (measured shares in ``benchmarks/bench_hidden_effects.py``); the traffic is
     heavy where the effect is a small part of each pass's wear:
 
-    * ``arcing``: C440 at 200 ± 3 km/h (contact loss in ≈ 2 % of the bins), 1000 A,
-      3000 passes a month; the truth scales k3 by 1.2e7 (with Table 2's k3 the arc term
-      is ≈ 1e-7 of the others, REFERENCE.md §3). The arcs that wear are those where
-      the whole pantograph leaves the wire (a strip flying alone hands its current to
-      the other, :class:`cwa.wear.terms.ArcingWear`). Three campaigns: a fourth year
-      wears the contact-loss spots through;
+    * ``arcing``: C440 at 200 ± 3 km/h, 1000 A, 3000 passes a month, on a line in poor
+      condition: an installation height irregularity of 3 mm RMS
+      (:data:`ARCING_IRREGULARITY_RMS_MM`), which the comparison is given as measured
+      and which makes the whole pantograph leave the wire in ≈ 4 % of the bins (on a
+      straight wire ≤ 1 %, in pits narrower than a bin that neither survey nor model
+      resolves). The truth scales k3 by 5e6 (:data:`ARCING_K3_FACTOR`; with Table 2's
+      k3 the arc term is ≈ 1e-7 of the others, REFERENCE.md §3); the arcs that wear are
+      those where the whole pantograph leaves the wire (a strip flying alone hands its
+      current to the other, :class:`cwa.wear.terms.ArcingWear`). Three campaigns; the
+      base model runs five speeds (``--speed-count 5``), since contact loss is
+      sensitive to speed;
     * ``joule``: C440 at 200 ± 3 km/h, 4000 A (1000 A per strip contact, the top of
       the fitted range), 6000 passes a month: the heating is largest where the force
       is low, unlike friction;
@@ -372,7 +397,8 @@ def standard_trials() -> list[Trial]:
         effects=("mechanical", "arcing"),
         passes_per_month=3000.0,
         current_a=1000.0,
-        arc_k3_factor=1.2e7,
+        arc_k3_factor=ARCING_K3_FACTOR,
+        height_irregularity_rms_mm=ARCING_IRREGULARITY_RMS_MM,
         **{**c440, "years": 3},
     )
     joule = TruthSettings(
@@ -395,17 +421,17 @@ def standard_trials() -> list[Trial]:
     steady_arm = TruthSettings(**EN50318_BASE, steady_arm_mass_kg=6.0)
     mass = TruthSettings(**EN50318_BASE, point_masses=((60.0, 15.0),))
     cases = [
-        ("arcing", "c440-3kv", arcing, BASE_SPREAD_KMH, 501),
-        ("joule", "c440-3kv", joule, BASE_SPREAD_KMH, 502),
-        ("running_direction", "dutch-1.5kv", reverse, BASE_SPREAD_KMH, 503),
-        ("second_pantograph", "c440-3kv", second, BASE_SPREAD_KMH, 504),
-        ("speed_spread", "c440-3kv", spread, 0.0, 505),
-        ("steady_arm_mass", "en50318-2002", steady_arm, BASE_SPREAD_KMH, 506),
-        ("concentrated_mass", "en50318-2002", mass, BASE_SPREAD_KMH, 510),
+        ("arcing", "c440-3kv", arcing, BASE_SPREAD_KMH, 501, ARCING_SPEED_COUNT),
+        ("joule", "c440-3kv", joule, BASE_SPREAD_KMH, 502, 3),
+        ("running_direction", "dutch-1.5kv", reverse, BASE_SPREAD_KMH, 503, 3),
+        ("second_pantograph", "c440-3kv", second, BASE_SPREAD_KMH, 504, 3),
+        ("speed_spread", "c440-3kv", spread, 0.0, 505, 3),
+        ("steady_arm_mass", "en50318-2002", steady_arm, BASE_SPREAD_KMH, 506, 3),
+        ("concentrated_mass", "en50318-2002", mass, BASE_SPREAD_KMH, 510, 3),
     ]
     return [
-        Trial(hidden, preset, truth, twin_of(truth, hidden), base_spread, seed)
-        for hidden, preset, truth, base_spread, seed in cases
+        Trial(hidden, preset, truth, twin_of(truth, hidden), base_spread, seed, None, count)
+        for hidden, preset, truth, base_spread, seed, count in cases
     ]
 
 

@@ -201,6 +201,8 @@ BAD_EFFECT_FILES = {
         (["--passes-per-day", "100", "--speed-count", "4"], "--speed-count"),
         (["--passes-per-day", "100", "--speed-kmh", "nan"], "--speed-kmh: must be a positive"),
         (["--passes-per-day", "100", "--speed-spread-kmh", "170"], "--speed-spread-kmh"),
+        (["--passes-per-day", "100", "--height-irregularity", "-1"], "an RMS must be >= 0"),
+        (["--passes-per-day", "100", "--height-irregularity", "bumps.csv"], "nor an existing"),
         (["--passes-per-day", "100", "--wire-profile", "exact"], "invalid choice: 'exact'"),
     ],
 )

@@ -394,3 +394,26 @@ def test_a_ladder_step_reads_as_what_the_numbers_say(comparison, after_mm, words
     sentence = explain_step(comparison, at(step, after_mm), at(base, 0.2))
     assert words in sentence
     assert sentence.startswith(f"adding {step.added} ")
+
+
+def test_a_height_irregularity_given_to_the_case_reaches_every_run(tmp_path):
+    """The measured height of the wire enters each simulation beside the wear offset: a
+    5 mm dip of the underside changes the force by tens of newtons where it sits (the
+    head is pushed down, then bounces), much more than anywhere else."""
+    from cwa.sim.model import ContactOffset
+
+    case = tiny_case(tmp_path, survey_offset_m=0.0)
+    x = 0.5 * np.arange(39)
+    loss = np.full(x.size, 0.5)
+    model = np.linspace(0.0, case.catenary.length_m, 1201)
+    # a 5 mm bump of the underside's height (lower) around 10 m along the line
+    bump = ContactOffset(model, -5.0 * np.exp(-(((model - 10.0) / 1.0) ** 2)))
+    bumpy = dataclasses.replace(case, height_irregularity=bump)
+    flat = simulate_wires(case, x, [(x, loss)], [case.run_settings])[0][case.run_settings]
+    rough = simulate_wires(bumpy, x, [(x, loss)], [case.run_settings])[0][case.run_settings]
+    f_flat = np.nanmean(flat.wear.mean_contact_force_n, axis=1)
+    f_rough = np.nanmean(rough.wear.mean_contact_force_n, axis=1)
+    change = np.abs(f_rough - f_flat)
+    near = np.abs(x - 10.0) < 2.0
+    assert change[near].max() > 20.0
+    assert change[np.abs(x - 10.0) > 8.0].max() < 0.5 * change[near].max()

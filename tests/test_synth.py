@@ -211,10 +211,34 @@ def test_steady_arm_mass_reaches_the_simulated_line_and_the_record():
     assert made.truth.record["added_steady_arm_mass_kg"] == 2.5
 
 
+def test_height_irregularity_reaches_every_simulation_and_the_record():
+    """The truth's line carries the documented profile of the RMS it names (the one a
+    comparison is given with ``--height-irregularity RMS``), in every run."""
+    from cwa.synth import truth_height_irregularity
+    from cwa.wear.irregularity import installation_irregularity
+
+    seen = []
+
+    def recording(catenary, pantograph, settings, **kwargs):
+        seen.append(kwargs.get("height_irregularity"))
+        return span_force_simulator(catenary, pantograph, settings, **kwargs)
+
+    truth = _truth(years=1, height_irregularity_rms_mm=3.0)
+    made = _synth(truth=truth, simulator=recording)
+    expected = installation_irregularity(LINE.length_m, LINE.span_m, 3.0)
+    assert seen and all(s is not None for s in seen)
+    for profile in seen:
+        np.testing.assert_array_equal(profile.position_m, expected.position_m)
+        np.testing.assert_array_equal(profile.offset_mm, expected.offset_mm)
+    assert made.truth.record["height_irregularity_rms_mm"] == 3.0
+    assert truth_height_irregularity(LINE, _truth()) is None
+
+
 @pytest.mark.parametrize(
     ("overrides", "message"),
     [
         (dict(effects=("mechanical", "friction")), "unknown effect 'friction'"),
+        (dict(height_irregularity_rms_mm=-1.0), "height irregularity"),
         (dict(passes_per_month=0.0), "traffic"),
         (dict(current_a=-1.0), "current"),
         (dict(years=0), "years"),
@@ -337,6 +361,7 @@ def test_cli_same_seed_same_files_other_seed_other_survey(tiny, tmp_path, capsys
         ({"--truth-point-mass": "5:-2"}, "mass_kg must be a positive number"),
         ({"--truth-point-mass": "500:5"}, "lies outside the survey"),
         ({"--truth-steady-arm-mass-kg": "-2"}, "steady-arm mass must be >= 0 kg"),
+        ({"--truth-height-irregularity-mm": "-1"}, "height irregularity's RMS must be >= 0"),
     ],
 )
 def test_cli_bad_input_exit_2_one_line_no_output(tiny, tmp_path, capsys, change, message):

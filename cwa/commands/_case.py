@@ -155,6 +155,48 @@ def read_height_irregularity(path: Path | None):
     return ContactOffset(x, z)
 
 
+def add_height_irregularity_arguments(p) -> None:
+    """``--height-irregularity`` and ``--irregularity-seed``."""
+    p.add_argument(
+        "--height-irregularity",
+        default="none",
+        help="installation height irregularity of the line: none, low, high, an RMS in mm "
+        "(the profile of cwa.wear.irregularity) or a CSV file with position_m (model "
+        "positions) and offset_mm",
+    )
+    p.add_argument(
+        "--irregularity-seed", type=int, default=0, help="seed of the low/high/RMS profile"
+    )
+
+
+def height_irregularity(choice: str, seed: int, catenary):
+    """The ``--height-irregularity`` profile [mm] (or None) and a record of it."""
+    import math
+
+    from cwa.wear.irregularity import LEVEL_RMS_MM, installation_irregularity
+
+    if choice == "none":
+        return None, {"kind": "none"}
+    try:
+        rms, kind = float(LEVEL_RMS_MM.get(choice, choice)), choice
+    except ValueError:
+        rms, kind = math.nan, None
+    if kind is not None and choice not in LEVEL_RMS_MM:
+        if not (math.isfinite(rms) and rms >= 0):
+            raise InputError(f"--height-irregularity: an RMS must be >= 0 mm, got {choice}")
+        kind = "rms"
+    if kind is not None:
+        profile = installation_irregularity(catenary.length_m, catenary.span_m, rms, seed=seed)
+        return profile, {"kind": kind, "rms_mm": rms, "seed": seed}
+    path = Path(choice)
+    if not path.is_file():
+        raise InputError(
+            f"--height-irregularity {choice}: neither none, low, high, an RMS in mm nor an "
+            "existing file"
+        )
+    return read_height_irregularity(path), {"kind": "file", "path": str(path)}
+
+
 def traffic_speeds(speed_kmh: float, spread_kmh: float, speed_count: int):
     """``--speed-kmh``, ``--speed-spread-kmh`` and ``--speed-count`` as a SpeedDistribution."""
     import math

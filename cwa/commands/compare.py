@@ -20,7 +20,14 @@ import os
 import sys
 from pathlib import Path
 
-from cwa.commands._case import add_case_arguments, load_case, mesh_settings, traffic_speeds
+from cwa.commands._case import (
+    add_case_arguments,
+    add_height_irregularity_arguments,
+    height_irregularity,
+    load_case,
+    mesh_settings,
+    traffic_speeds,
+)
 from cwa.commands._progress import simulation_progress
 from cwa.errors import InputError
 
@@ -76,6 +83,7 @@ def add_arguments(p) -> None:
         help="simulated wire: each campaign's bins with pits put back from the bin minima "
         "(default), or the bin averages joined by straight lines",
     )
+    add_height_irregularity_arguments(p)
     p.add_argument("--section", default=None, help="survey section (if it holds several)")
     p.add_argument("--wire", default=None, help="survey wire (if it holds several)")
     p.add_argument(
@@ -205,6 +213,9 @@ def run(args) -> int:
         survey_offset_m=args.survey_offset_m,
         wires_per_contact=catenary.contact_wires,
         wire_profile=args.wire_profile,
+        height_irregularity=height_irregularity(
+            args.height_irregularity, args.irregularity_seed, catenary
+        )[0],
     )
     series = _series(args)
 

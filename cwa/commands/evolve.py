@@ -21,10 +21,11 @@ from pathlib import Path
 
 from cwa.commands._case import (
     add_case_arguments,
+    add_height_irregularity_arguments,
     add_survey_arguments,
+    height_irregularity,
     load_case,
     mesh_settings,
-    read_height_irregularity,
     survey_thickness_loss,
     traffic_speeds,
 )
@@ -34,7 +35,6 @@ from cwa.errors import InputError
 HELP = "Evolve contact-wire wear over months of traffic (simulate, wear per pass, repeat)."
 
 _FORMATS = ("csv", "parquet")
-_LEVELS = ("none", "low", "high")
 
 
 def add_arguments(p) -> None:
@@ -63,13 +63,7 @@ def add_arguments(p) -> None:
     )
     p.add_argument("--months", type=float, required=True, help="horizon [months]")
     add_survey_arguments(p, "--survey", "thickness survey: initial state")
-    p.add_argument(
-        "--height-irregularity",
-        default="none",
-        help="installation height irregularity: none, low, high (cwa.wear.irregularity) "
-        "or a CSV file with position_m (model positions) and offset_mm",
-    )
-    p.add_argument("--irregularity-seed", type=int, default=0, help="seed of the low/high profile")
+    add_height_irregularity_arguments(p)
     p.add_argument(
         "--contact-wires",
         type=int,
@@ -105,24 +99,7 @@ def add_arguments(p) -> None:
 
 
 def _irregularity(args, catenary):
-    from cwa.wear.irregularity import LEVEL_RMS_MM, installation_irregularity
-
-    choice = args.height_irregularity
-    if choice == "none":
-        return None, {"kind": "none"}
-    if choice in LEVEL_RMS_MM:
-        rms = LEVEL_RMS_MM[choice]
-        profile = installation_irregularity(
-            catenary.length_m, catenary.span_m, rms, seed=args.irregularity_seed
-        )
-        return profile, {"kind": choice, "rms_mm": rms, "seed": args.irregularity_seed}
-    path = Path(choice)
-    if not path.is_file():
-        raise InputError(
-            f"--height-irregularity {choice}: neither {', '.join(_LEVELS)} nor an existing file"
-        )
-
-    return read_height_irregularity(path), {"kind": "file", "path": str(path)}
+    return height_irregularity(args.height_irregularity, args.irregularity_seed, catenary)
 
 
 def _write_table(df, path: Path, fmt: str) -> None:

@@ -81,6 +81,13 @@ def add_arguments(p) -> None:
         default=0.0,
         help="mass added at every steady arm in the truth [kg] (default 0)",
     )
+    p.add_argument(
+        "--truth-height-irregularity-mm",
+        type=float,
+        default=0.0,
+        help="RMS of the line's installation height irregularity [mm] (the documented "
+        "profile; give cwa compare the same with --height-irregularity RMS)",
+    )
     p.add_argument("--first-year", type=int, default=2021, help="year of the first campaign")
     p.add_argument("--seed", type=int, required=True, help="seed of every random draw")
     p.add_argument(
@@ -146,6 +153,7 @@ def run(args) -> int:
         arc_k3_factor=arc_factor,
         point_masses=masses,
         steady_arm_mass_kg=args.truth_steady_arm_mass_kg,
+        height_irregularity_rms_mm=args.truth_height_irregularity_mm,
         first_year=args.first_year,
     )
     preset, catenary, pantograph = load_case(args.preset, args.config)

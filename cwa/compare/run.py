@@ -115,6 +115,10 @@ class CompareCase:
         How a campaign becomes the simulated wire (:mod:`cwa.compare.wire_profile`):
         ``pits`` (default) its own bins, pits put back from the bin minima; ``average``
         the bin averages on the common grid joined by straight lines.
+    height_irregularity : ContactOffset or None
+        Installation height irregularity of the contact wire along the model line [mm]
+        (positive: underside higher), e.g. from the measuring coach's height record;
+        every run carries it beside the wear offset (:func:`cwa.sim.run.simulate`).
     """
 
     catenary: Catenary
@@ -126,6 +130,7 @@ class CompareCase:
     survey_offset_m: float | None = None
     wires_per_contact: int = 1
     wire_profile: str = "pits"
+    height_irregularity: ContactOffset | None = None
 
     def __post_init__(self) -> None:
         if self.wire_profile not in WIRE_PROFILES:
@@ -149,6 +154,7 @@ class _Job:
     current_a: float
     edges_m: np.ndarray
     wires_per_contact: int
+    height_irregularity: ContactOffset | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -175,7 +181,12 @@ class RunOutcome:
 
 def _run(job: _Job) -> RunOutcome:
     result = simulate(
-        job.catenary, job.pantograph, job.settings, wear_offset=job.offset, progress=False
+        job.catenary,
+        job.pantograph,
+        job.settings,
+        wear_offset=job.offset,
+        height_irregularity=job.height_irregularity,
+        progress=False,
     )
     wear = simulated_pass_wear(
         result, job.current_a, job.edges_m, wires_per_contact=job.wires_per_contact
@@ -326,7 +337,16 @@ def simulate_wires(
     settings = list(settings)
     offsets = [_wire_offset(x, loss, shift, case.catenary.length_m) for x, loss in wires]
     jobs = [
-        _Job(case.catenary, case.pantograph, s, offset, current, edges, case.wires_per_contact)
+        _Job(
+            case.catenary,
+            case.pantograph,
+            s,
+            offset,
+            current,
+            edges,
+            case.wires_per_contact,
+            case.height_irregularity,
+        )
         for offset in offsets
         for s in settings
     ]
