@@ -8,16 +8,16 @@ adding it (% cut) and the floor, the RMSE against the noise-free truth before �
 and the three criteria of issue 5. Then every candidate's ΔRMSE, two bootstrap SE and
 ΔBIC, and the wall time.
 
-Measured on 2026-12-14 (2 workers, 577 s in all), held-out RMSE before → after adding
+Measured on 2026-12-15 (2 workers, 510 s in all), held-out RMSE before → after adding
 the hidden effect, noise floor of the held-out pair, RMSE against the truth:
 
 * ``joule`` 3.5× floor, rank 1, significant: 0.154 → 0.054 mm (−65 %), floor 0.050;
   truth 0.147 → 0.023 mm (−85 %). All criteria met.
 * ``running_direction`` 4.0×, rank 1, significant: 0.265 → 0.085 (−68 %), floor 0.068;
   truth 0.256 → 0.072 (−72 %). All criteria met.
-* ``arcing`` 3.1×, rank 1, not significant (ΔRMSE 0.042 against 2 SE 0.100 mm):
-  0.155 → 0.114 (−27 %), floor 0.047, measurement error 0.071; truth 0.164 → 0.114
-  (−31 %).
+* ``arcing`` (C440 with a 3 mm RMS height irregularity, five model speeds) 3.3×,
+  rank 1, significant: 0.254 → 0.131 (−48 %), floor 0.066 (1.99×), measurement error
+  0.091; truth 0.224 → 0.089 (−60.4 %). All criteria met, at the margin.
 * ``second_pantograph`` 4.1×, rank 1, significant: 0.418 → 0.360 (−14 %), floor 0.089
   but a measurement error of 0.420 mm; truth 0.314 → 0.271 (−14 %).
 * ``speed_spread`` 4.5×, rank 1, significant: 0.178 → 0.143 (−19 %), floor 0.061,
@@ -28,14 +28,17 @@ the hidden effect, noise floor of the held-out pair, RMSE against the truth:
 * ``concentrated_mass`` (15 kg at the support at 60 m, same line) 3.1×, rank 1,
   significant: 0.187 → 0.077 (−59 %), floor 0.059; truth 0.178 → 0.062 (−65 %); the
   search keeps 60.0 m and 10 kg. All criteria met.
-* ``--only arcing --seeds 520,521,522,523,524`` (155 s): ranked first on all five,
-  significant on none, cuts 8–44 % (truth 7–47 %); shares 1.9–2.9× the floor.
+* ``--only arcing --seeds 501,520,521,522,523,524`` (199 s): ranked first on all six,
+  significant on five, every criterion met on two (501, 521); cuts 30–59 % (truth
+  40–60 %), shares 2.6–3.4× the floor. On a straight wire (the scenario before, k3 ×
+  1.2e7, three model speeds) seeds 520–524 were ranked first and significant on none,
+  with cuts of 8–44 %: the arc loss sat in pits narrower than a bin.
 * removal: 5 failures, the nearest 2.4 m from the 10 kg mass, the largest 5.4 m
   downstream of it; no candidate significant. With ``concentrated_mass`` a candidate
   the search keeps 312.75 m and 14.1 kg (truth 313.6 m, 10 kg), ranked first, not
   significant (ΔRMSE 0.018 against 2 SE 0.029 mm, ΔBIC −685).
 * null: 0 significant of 25 candidate fits over five seeds (arcing is not fitted: no
-  contact loss on that line); the measurement error is 1.3–2.9× the floor there (the
+  contact loss on that line); the measurement error is 1.0–2.9× the floor there (the
   heavy traffic's wear pattern migrates and the alignment follows it, see
   ``tests/test_hidden_effects.py``).
 
@@ -179,7 +182,10 @@ def main(argv: list[str] | None = None) -> None:
         "instead of its own seed, and count the seeds that meet every criterion",
     )
     parser.add_argument(
-        "--speed-count", type=int, default=3, help="speeds of the base model across its spread"
+        "--speed-count",
+        type=int,
+        default=None,
+        help="speeds of the base model across its spread (default: each trial's own)",
     )
     parser.add_argument(
         "--wire-profile",
