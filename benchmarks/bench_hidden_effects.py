@@ -38,7 +38,7 @@ the hidden effect, noise floor of the held-out pair, RMSE against the truth:
   the search keeps 312.75 m and 14.1 kg (truth 313.6 m, 10 kg), ranked first, not
   significant (ΔRMSE 0.018 against 2 SE 0.029 mm, ΔBIC −685).
 * null: 0 significant of 25 candidate fits over five seeds (arcing is not fitted: no
-  contact loss on that line); the measurement error is 1.0–2.9× the floor there (the
+  contact loss on that line); the measurement error is 1.3–2.9× the floor there (the
   heavy traffic's wear pattern migrates and the alignment follows it, see
   ``tests/test_hidden_effects.py``).
 
