@@ -177,15 +177,16 @@ def height_irregularity(choice: str, seed: int, catenary):
 
     if choice == "none":
         return None, {"kind": "none"}
-    try:
-        rms, kind = float(LEVEL_RMS_MM.get(choice, choice)), choice
-    except ValueError:
-        rms, kind = math.nan, None
-    if kind is not None and choice not in LEVEL_RMS_MM:
-        if not (math.isfinite(rms) and rms >= 0):
-            raise InputError(f"--height-irregularity: an RMS must be >= 0 mm, got {choice}")
-        kind = "rms"
-    if kind is not None:
+    kind, rms = choice, LEVEL_RMS_MM.get(choice)
+    if rms is None:
+        try:
+            kind, rms = "rms", float(choice)
+        except ValueError:
+            pass  # not a number: a file
+        else:
+            if not (math.isfinite(rms) and rms >= 0):
+                raise InputError(f"--height-irregularity: an RMS must be >= 0 mm, got {choice}")
+    if rms is not None:
         profile = installation_irregularity(catenary.length_m, catenary.span_m, rms, seed=seed)
         return profile, {"kind": kind, "rms_mm": rms, "seed": seed}
     path = Path(choice)
