@@ -86,6 +86,38 @@ def test_noise_floor_matches_true_measurement_error(seed, shifts):
     assert np.all(floor.white_mm >= 0.1 / np.sqrt(12.0) - 1e-12)
 
 
+def test_a_misplaced_campaign_of_a_stepped_profile_errs_by_the_one_sided_step():
+    # Steps of 0.4 mm on bin edges, every 5 m. The second campaign was measured 0.1 m
+    # further on than it says and the alignment is not allowed to see it: each bin
+    # then takes 0.1/0.5 of its right-hand neighbour, an error of 0.2 × the step in the
+    # bins before a step, none elsewhere. The floor told of the 0.1 m takes the error
+    # to first order from the misplaced campaign's own steps, which the misplacement
+    # has already smeared by 0.1/0.5: it must carry (1 − 0.2) of the error (a central
+    # gradient would give half of that).
+    dx = 0.5
+    x = np.arange(400) * dx
+    fine = np.arange(-0.25, 200.5, 0.01) + 0.005  # 1 cm cells over the whole line
+    level = 11.0 + 0.4 * (np.floor((fine + 0.25) / 5.0) % 2)
+
+    def measured_at(centres):
+        return np.array([level[np.abs(fine - c) < dx / 2].mean() for c in centres])
+
+    first, second = measured_at(x), measured_at(x + 0.1)
+    series = align_series(
+        {2020: x, 2021: x},
+        {2020: first, 2021: second},
+        {2020: first, 2021: second},
+        max_shift_m=0.0,
+        sampling_interval_m=dx,
+    )
+    error = yearly_loss_mm(series)[0]  # the true loss is zero
+    assert np.sqrt(np.mean(error**2)) > 0.01
+    base = yearly_loss_noise_floor(series).pairs[0]
+    told = yearly_loss_noise_floor(series, relative_shift_m={2021: 0.1}).pairs[0]
+    unseen = np.sqrt(told.alignment_mm**2 - base.alignment_mm**2)
+    assert unseen == pytest.approx((1.0 - 0.1 / dx) * np.sqrt(np.mean(error**2)), rel=0.01)
+
+
 def test_rounding_alone_gives_the_textbook_floor():
     # Two unshifted campaigns of a smooth profile rounded to 0.1 mm: the error of their
     # difference is the difference of two uniform rounding errors, 0.1/sqrt(6) mm

@@ -42,17 +42,25 @@ the sum of three parts, for the campaigns k and k+1 of a pair:
    a worn spot that deepens between the campaigns adds c_{k+1}·δ²(t_k − t_{k+1}).
    Its mean square is taken bin by bin from the measured profiles, less the white
    part (c_k²g_k + c_{k+1}²g_{k+1})·s² that the measured second differences carry.
-3. **Alignment error**: a residual error δ of an estimated offset moves the profile by
-   δ, an error t'(x)·δ. With an uncertainty σ_δ per campaign (0 for the reference
-   campaign, whose offset is 0 by definition) the pair contributes
-   t'(x)²·(σ_δ,k² + σ_δ,k+1²), the gradient t' taken from the measured profile.
+3. **Alignment error**: a residual error δ of an estimated offset reads a campaign δ
+   along the wire. Resampling by overlap interpolates linearly between bins, so the
+   error is (δ/dx)·(t[i ± 1] − t[i]), the one-sided step of the campaign's own profile
+   on the side δ points to. With an uncertainty σ_δ per campaign of unknown sign (0
+   for the reference campaign, whose offset is 0 by definition) each campaign of the
+   pair contributes (σ_δ/dx)² times the mean of its two squared one-sided steps, less
+   their white part. A central gradient would halve the error at a sharp step, and
+   heavy wear is full of them: on the survey of a null trial (:mod:`cwa.trials`,
+   seed 601), told its true offset errors (0.08–0.19 m), the one-sided steps give
+   0.6–0.8 of the error those offsets cause (correlation 0.7–0.9), the central
+   gradient 0.5–0.6 (0.8). The remainder is second order: a misplaced campaign's own
+   steps are already smeared by δ/dx.
 
 Parts 2 and 3 are kept per bin (:class:`PairNoise`), since they are largest at steep
 features such as local irregularities, and they are shared by neighbouring bins; the
 pair's noise floor is the RMS over its bins.
 
 On the bundled synthetic surveys (:func:`cwa.example_data.make_example_survey`) this
-formula matches the RMS of (measured − true) yearly loss to within −9 % … +11 % on
+formula matches the RMS of (measured − true) yearly loss to within −8 % … +13 % on
 every pair of 36 surveys tried (six seeds × six sets of campaign offsets; a subset is in
 tests/test_compare_scores.py); rounding alone would give
 0.1/√6 ≈ 0.041 mm for two unresampled campaigns.
@@ -65,16 +73,23 @@ pattern moves as one: aligned on texture of 3, 7.5, 15 or 40 m, or on either hal
 the line alone, the campaigns of the trial surveys agree within 0.07 m while their
 true offset error is 0.1–0.5 m), so the floor does not include it: on the heavily
 worn hidden-effect surveys (:mod:`cwa.trials`, the pattern moving up to 0.2 m a year)
-the actual error is up to 4.7× the floor. The
-comparison estimates the movement from the base model's forecast
+the actual error is up to 4.0× the floor of a pair, and 1.25–1.74× the whole survey's
+floor on five null trials (seeds 601–605; 1.40–2.07× with a central gradient in part 3).
+The comparison estimates the movement from the base model's forecast
 (:func:`cwa.compare.run.forecast_alignment_check`, passed here as
-``relative_shift_m``) and reports that floor beside this one. Arc pits narrower than a
-bin are the other case: the curvature model of part 2 misses most of their resampling
-error (1.5–2.1× on the arcing trial's survey).
+``relative_shift_m``) and reports that floor beside this one. Where the base model is
+the truth's (the null trials) the actual error is 0.94–1.46× that floor; where the base
+model misses the hidden effect its forecast is biased and that floor over-estimates
+(actual/floor 0.87 with a speed spread hidden, 0.68 a second pantograph, 0.72 reversed
+traffic, 0.57 a concentrated mass), which is why it is not the floor the comparison is
+judged against. Arc pits narrower than a bin are the other case: the curvature model of
+part 2 misses most of their resampling error (1.5–2.1× on the survey of the arcing trial
+on a straight wire; 1.1–1.8× on the irregular line it now runs on).
 """
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -292,6 +307,34 @@ def _gains(f: float) -> tuple[float, float, float]:
     return a, g, 0.5 * f * (1.0 - f)
 
 
+def _step_gain(f: float) -> float:
+    """White-variance gain of a step t[i + 1] − t[i] of a profile resampled at phase f."""
+    return float(np.sum(np.convolve([1.0, -1.0], [1.0 - f, f]) ** 2))
+
+
+def _one_sided_step(values: np.ndarray, side: int) -> np.ndarray:
+    """t[i + side] − t[i] along the grid [mm] (NaN past the ends and at gaps)."""
+    out = np.full(values.shape, np.nan)
+    if side > 0:
+        out[:-1] = values[1:] - values[:-1]
+    else:
+        out[1:] = values[:-1] - values[1:]
+    return out
+
+
+def _shift_error(values: np.ndarray, shift_m: float, dx: float) -> np.ndarray:
+    """Error [mm] of a bin-resampled profile read ``shift_m`` [m] along the grid.
+
+    The step on the side of the shift; at the ends and beside gaps, the other side's.
+    """
+    if shift_m == 0.0:
+        return np.zeros(values.shape)
+    side = 1 if shift_m > 0 else -1
+    step = _one_sided_step(values, side)
+    step = np.where(np.isfinite(step), step, -_one_sided_step(values, -side))
+    return step * abs(shift_m) / dx
+
+
 def _second_difference(values: np.ndarray) -> np.ndarray:
     """Second difference centred on every bin (NaN at the ends and next to gaps)."""
     out = np.full(values.shape, np.nan)
@@ -418,20 +461,35 @@ def yearly_loss_noise_floor(
             np.where(np.isfinite(curvature_error), curvature_error**2, 0.0)
             - (c0**2 * g0 + c1**2 * g1) * s2,
         )
-        gradient = np.gradient(profile, dx)
-        gradient = np.where(np.isfinite(gradient), gradient, 0.0)
-        n_shifted = sum(y != series.reference_year for y in (y0, y1))
-        alignment_var = gradient**2 * sigma_shift**2 * n_shifted
+        # A residual offset δ moves a bin-resampled campaign by linear interpolation
+        # between neighbouring bins: its error is (δ/dx)·(t[i±1] − t[i]), the side set
+        # by the sign of δ. For an unknown sign the mean square is the mean of the two
+        # one-sided squared steps (a central gradient halves a sharp step, which heavy
+        # wear is full of), less their white part, which is noise already counted.
+        alignment_var = np.zeros_like(profile)
+        for year, own in ((y0, thickness[k]), (y1, thickness[k + 1])):
+            if year == series.reference_year:
+                continue
+            squared = np.stack([_one_sided_step(own, +1), _one_sided_step(own, -1)]) ** 2
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)  # no step beside a lone bin
+                steps = np.nan_to_num(np.nanmean(squared, axis=0))
+            white = s2 * _step_gain(_grid_phase(series, year))
+            alignment_var = alignment_var + np.maximum(0.0, steps - white) * (sigma_shift / dx) ** 2
         if relative_shift_m:
             # misalignments the shift estimate cannot see (the worn pattern moving along
-            # the wire): campaign y1 off by δ against y0 and by Δ = Σ δ against the
-            # reference grid. The loss error is δ·dT_k/dx + Δ·dD_k/dx, D_k the pair's
-            # own loss (the two profiles differ by it, so their gradients do too).
-            delta = float(relative_shift_m.get(y1, 0.0))
-            total = sum(float(relative_shift_m.get(y, 0.0)) for y in years[1 : k + 2])
-            loss_gradient = np.gradient(np.where(measured, losses[k], 0.0), dx)
-            unseen = delta * gradient + total * loss_gradient
-            alignment_var = alignment_var + unseen**2
+            # the wire): campaign y off the wire by G_y = Σ δ since the reference, δ
+            # each campaign's offset against the one before. Each campaign's error is
+            # the one-sided step of its own profile, so the pair's is
+            # (G_k·step_k − G_k+1·step_k+1)/dx, bin by bin.
+            cumulative = {
+                y: sum(float(relative_shift_m.get(z, 0.0)) for z in years[1 : i + 1])
+                for i, y in enumerate(years)
+            }
+            unseen = _shift_error(thickness[k], cumulative[y0], dx) - _shift_error(
+                thickness[k + 1], cumulative[y1], dx
+            )
+            alignment_var = alignment_var + np.nan_to_num(unseen) ** 2
         coherent = np.where(measured, np.sqrt(resampling_var + alignment_var), np.nan)
         pairs.append(
             PairNoise(
