@@ -8,37 +8,43 @@ adding it (% cut) and the floor, the RMSE against the noise-free truth before �
 and the three criteria of issue 5. Then every candidate's ΔRMSE, two bootstrap SE and
 ΔBIC, and the wall time.
 
-Measured on 2026-12-15 (2 workers, 510 s in all), held-out RMSE before → after adding
-the hidden effect, noise floor of the held-out pair, RMSE against the truth:
+Measured on 2026-12-15 (2 workers, 580 s in all), with part 3 of the noise floor on
+one-sided steps (:mod:`cwa.compare.scores`), held-out RMSE before → after adding the
+hidden effect, noise floor of the held-out pair, RMSE against the truth:
 
-* ``joule`` 3.5× floor, rank 1, significant: 0.154 → 0.054 mm (−65 %), floor 0.050;
+* ``joule`` 3.4× floor, rank 1, significant: 0.154 → 0.054 mm (−65 %), floor 0.051;
   truth 0.147 → 0.023 mm (−85 %). All criteria met.
-* ``running_direction`` 4.0×, rank 1, significant: 0.265 → 0.085 (−68 %), floor 0.068;
+* ``running_direction`` 3.7×, rank 1, significant: 0.265 → 0.085 (−68 %), floor 0.075;
   truth 0.256 → 0.072 (−72 %). All criteria met.
-* ``arcing`` (C440 with a 3 mm RMS height irregularity, five model speeds) 3.3×,
-  rank 1, significant: 0.254 → 0.131 (−48 %), floor 0.066 (1.99×), measurement error
-  0.091; truth 0.224 → 0.089 (−60.4 %). All criteria met, at the margin.
-* ``second_pantograph`` 4.1×, rank 1, significant: 0.418 → 0.360 (−14 %), floor 0.089
+* ``arcing`` (C440 with a 3 mm RMS height irregularity, k3 × 6e6, five model speeds)
+  3.2×, rank 1, significant: 0.293 → 0.148 (−49 %), floor 0.088 (1.69×), measurement
+  error 0.102; truth 0.267 → 0.104 (−61.1 %). All criteria met, at the margin.
+* ``second_pantograph`` 3.6×, rank 1, significant: 0.418 → 0.360 (−14 %), floor 0.105
   but a measurement error of 0.420 mm; truth 0.314 → 0.271 (−14 %).
-* ``speed_spread`` 4.5×, rank 1, significant: 0.178 → 0.143 (−19 %), floor 0.061,
+* ``speed_spread`` 4.1×, rank 1, significant: 0.178 → 0.143 (−19 %), floor 0.068,
   measurement error 0.130; truth 0.193 → 0.149 (−23 %).
-* ``steady_arm_mass`` (6 kg at every arm, EN 50318 line at 300 km/h) 3.4×, rank 1,
-  significant: 0.171 → 0.065 (−62 %), floor 0.057; truth 0.167 → 0.038 (−77 %); the
-  search keeps 5.66 kg. All criteria met.
-* ``concentrated_mass`` (15 kg at the support at 60 m, same line) 3.1×, rank 1,
-  significant: 0.187 → 0.077 (−59 %), floor 0.059; truth 0.178 → 0.062 (−65 %); the
-  search keeps 60.0 m and 10 kg. All criteria met.
-* ``--only arcing --seeds 501,520,521,522,523,524`` (199 s): ranked first on all six,
-  significant on five, every criterion met on two (501, 521); cuts 30–59 % (truth
-  40–60 %), shares 2.6–3.4× the floor. On a straight wire (the scenario before, k3 ×
-  1.2e7, three model speeds) seeds 520–524 were ranked first and significant on none,
-  with cuts of 8–44 %: the arc loss sat in pits narrower than a bin.
-* removal: 5 failures, the nearest 2.4 m from the 10 kg mass, the largest 5.4 m
+* ``steady_arm_mass`` (6 kg at every arm, EN 50318 line at 300 km/h, 800 passes a
+  month) 3.4×, rank 1, significant: 0.209 → 0.089 (−58 %), floor 0.070; truth 0.205 →
+  0.059 (−71 %); the search keeps 5.66 kg. All criteria met.
+* ``concentrated_mass`` (15 kg at the support at 60 m, same line, 600 passes a month)
+  2.7×, below the premise of 3×; rank 1, significant: 0.187 → 0.077 (−59 %), floor
+  0.070; truth 0.178 → 0.062 (−65 %); the search keeps 60.0 m and 10 kg.
+* removal (13 kg): 2 failures, the nearest 1.9 m from the mass, the largest 1.9 m
   downstream of it; no candidate significant. With ``concentrated_mass`` a candidate
-  the search keeps 312.75 m and 14.1 kg (truth 313.6 m, 10 kg), ranked first, not
-  significant (ΔRMSE 0.018 against 2 SE 0.029 mm, ΔBIC −685).
+  the search keeps 313.25 m and 14.1 kg (truth 313.6 m, 13 kg), ranked first, not
+  significant (ΔRMSE 0.032 against 2 SE 0.043 mm, ΔBIC −1108).
+* Before the one-sided steps (floor on a central gradient; k3 × 5e6, steady arm at 600
+  passes, a 10 kg removal mass): arcing 3.3×, −48 %, floor 0.066 (1.99×), truth −60.4 %;
+  joule 3.5×; running_direction 4.0×; steady_arm_mass 3.4×, −62 %, truth −77 %;
+  concentrated_mass 3.1×; removal 5 failures, the nearest 2.4 m. ``--only arcing
+  --seeds 501,520,521,522,523,524`` (199 s): ranked first on all six, significant on
+  five, every criterion met on two (501, 521); cuts 30–59 % (truth 40–60 %), shares
+  2.6–3.4× the floor. On a straight wire (the scenario before, k3 × 1.2e7, three model
+  speeds) seeds 520–524 were ranked first and significant on none, with cuts of
+  8–44 %: the arc loss sat in pits narrower than a bin.
 * null: 0 significant of 25 candidate fits over five seeds (arcing is not fitted: no
-  contact loss on that line); the measurement error is 1.3–2.9× the floor there (the
+  contact loss on that line); the measurement error of the held-out pair is 1.1–2.3×
+  the floor there (1.3–2.9× before the one-sided steps; the
   heavy traffic's wear pattern migrates and the alignment follows it, see
   ``tests/test_hidden_effects.py``).
 

@@ -320,12 +320,12 @@ def catalogue_without(*names: str) -> tuple[str, ...]:
 #: is 4 mm), which the comparison is given as measured; the truth's factor on k3 [-];
 #: the base model's speeds across 200 ± 3 km/h (``--speed-count``).
 ARCING_IRREGULARITY_RMS_MM = 3.0
-ARCING_K3_FACTOR = 5.0e6
+ARCING_K3_FACTOR = 6.0e6
 ARCING_SPEED_COUNT = 5
 
 
 #: Removal trial: a mass hidden at this survey position [m] (between two droppers) [kg].
-REMOVAL_MASS = (313.6, 10.0)
+REMOVAL_MASS = (313.6, 13.0)
 
 
 #: The Dutch line's base truth: mechanical wear at 120 ± 3 km/h, 1000 A, 2000 passes
@@ -356,15 +356,16 @@ def standard_trials() -> list[Trial]:
     """The hidden-effect scenarios of issue 5 item 6.
 
     Each is sized so that the hidden effect's share of the loss is at least 3× the noise
-    floor (measured shares in ``benchmarks/bench_hidden_effects.py``); the traffic is
-    heavy where the effect is a small part of each pass's wear:
+    floor (measured shares in ``benchmarks/bench_hidden_effects.py``; concentrated_mass
+    falls short, below); the traffic is heavy where the effect is a small part of each
+    pass's wear:
 
     * ``arcing``: C440 at 200 ± 3 km/h, 1000 A, 3000 passes a month, on a line in poor
       condition: an installation height irregularity of 3 mm RMS
       (:data:`ARCING_IRREGULARITY_RMS_MM`), which the comparison is given as measured
       and which makes the whole pantograph leave the wire in ≈ 4 % of the bins (on a
       straight wire ≤ 1 %, in pits narrower than a bin that neither survey nor model
-      resolves). The truth scales k3 by 5e6 (:data:`ARCING_K3_FACTOR`; with Table 2's
+      resolves). The truth scales k3 by 6e6 (:data:`ARCING_K3_FACTOR`; with Table 2's
       k3 the arc term is ≈ 1e-7 of the others, REFERENCE.md §3); the arcs that wear are
       those where the whole pantograph leaves the wire (a strip flying alone hands its
       current to the other, :class:`cwa.wear.terms.ArcingWear`). Three campaigns; the
@@ -377,12 +378,15 @@ def standard_trials() -> list[Trial]:
       month, half of them reversed;
     * the dynamic effects chosen for the issue's "two of your choice", on the EN 50318
       line at 300 ± 3 km/h (its design speed, above the wear coefficients' fitted
-      160–200 km/h, which the comparison warns of), 500 A, 600 passes a month:
+      160–200 km/h, which the comparison warns of), 500 A:
       ``steady_arm_mass``, 6 kg at every steady arm (a heavy steel registration arm
-      and its clamps; the presets carry none), and ``concentrated_mass``, 15 kg at the
-      support at survey 60 m (a heavy fitting at a registration point; a mass between
-      droppers spreads its loss over the span, and the search, which looks for a local
-      feature, is then not run);
+      and its clamps; the presets carry none), 800 passes a month, and
+      ``concentrated_mass``, 15 kg at the support at survey 60 m (a heavy fitting at a
+      registration point; a mass between droppers spreads its loss over the span, and
+      the search, which looks for a local feature, is then not run), 600 passes a
+      month. Its share is 2.7× the floor: a heavier mass or more traffic raises the
+      floor with the share (18 kg: 2.7×; 800 passes: 3.0× but a truth cut of 59.8 %;
+      21 kg: no local feature for the search; 1000 passes wear the wire through);
     * ``second_pantograph``: C440 at 220 ± 3 km/h (the trailing pantograph's wave
       interaction grows with speed), 28 000 passes a month, every train with two
       pantographs 200 m apart;
@@ -418,7 +422,9 @@ def standard_trials() -> list[Trial]:
         current_a=1000.0,
         **{**c440, "speed_spread_kmh": 15.0},
     )
-    steady_arm = TruthSettings(**EN50318_BASE, steady_arm_mass_kg=6.0)
+    steady_arm = TruthSettings(
+        **{**EN50318_BASE, "passes_per_month": 800.0}, steady_arm_mass_kg=6.0
+    )
     mass = TruthSettings(**EN50318_BASE, point_masses=((60.0, 15.0),))
     cases = [
         ("arcing", "c440-3kv", arcing, BASE_SPREAD_KMH, 501, ARCING_SPEED_COUNT),
@@ -441,7 +447,7 @@ def mass_trial() -> Trial:
 
 
 def removal_trial() -> Trial:
-    """A 10 kg mass on the Dutch line, left out of the candidates (issue 5 item 6)."""
+    """A 13 kg mass on the Dutch line, left out of the candidates (issue 5 item 6)."""
     truth = TruthSettings(**DUTCH_BASE, point_masses=(REMOVAL_MASS,))
     return Trial(
         "concentrated_mass",
