@@ -161,6 +161,53 @@ def test_unknown_preset_lists_the_presets(survey_csv, tmp_path, capsys):
     assert not out.exists()
 
 
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        (["--height-irregularity", "bumpy"], "--height-irregularity bumpy: neither"),
+        (["--height-irregularity", "-1"], "--height-irregularity: an RMS must be >= 0 mm"),
+        (["--speed-spread-kmh", "130"], "--speed-spread-kmh: must lie in [0, 120)"),
+    ],
+)
+def test_bad_line_and_traffic_options_exit_2_before_any_work(
+    survey_csv, tmp_path, capsys, extra, message
+):
+    out = tmp_path / "none"
+    model = ["--preset", "dutch-1.5kv", "--speed-kmh", "120", "--current-a", "400"]
+    assert main(["report", str(survey_csv), *model, *extra, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_the_line_and_traffic_options_reach_the_comparison(survey_csv, monkeypatch):
+    # --speed-spread-kmh and --height-irregularity give the comparison the seed's three
+    # speeds and the documented profile of that RMS and seed, as in cwa compare.
+    import cwa.compare.run as run
+    from cwa.commands.report import _comparison
+    from cwa.sim.presets import get_preset
+    from cwa.wear.irregularity import installation_irregularity
+
+    seen = {}
+    monkeypatch.setattr(run, "compare_survey", lambda series, case, *a, **k: seen.update(case=case))
+    findings = analyze_survey(read_survey(survey_csv), AnalysisSettings())
+    request = {
+        "--preset": "dutch-1.5kv",
+        "--speed-kmh": 120.0,
+        "--passes-per-day": 100.0,
+        "--current-a": 400.0,
+        "--speed-spread-kmh": 3.0,
+        "--height-irregularity": "2.5",
+        "--irregularity-seed": 4,
+    }
+    _comparison(findings, request)
+    case = seen["case"]
+    assert case.speeds.speeds_kmh == pytest.approx((117.0, 120.0, 123.0))
+    line = get_preset("dutch-1.5kv").catenary
+    expected = installation_irregularity(line.length_m, line.span_m, 2.5, seed=4)
+    np.testing.assert_allclose(case.height_irregularity.offset_mm, expected.offset_mm)
+
+
 @pytest.mark.slow
 def test_report_with_the_model_comparison(survey_csv, tmp_path):
     # All four model options: the report gains the section of cwa compare, before the

@@ -14,6 +14,7 @@ HELP = "Write the yearly report (report.html and report.pdf) of a thickness surv
 
 
 def add_arguments(p) -> None:
+    from cwa.commands._case import add_height_irregularity_arguments
     from cwa.report.content import DEFAULT_MAX_FIGURE_SERIES
 
     p.add_argument("survey", type=Path, help="survey file (CSV or Parquet, long format)")
@@ -70,24 +71,47 @@ def add_arguments(p) -> None:
     model.add_argument(
         "--current-a", type=float, default=None, help="current collected by each pantograph [A]"
     )
+    model.add_argument(
+        "--speed-spread-kmh",
+        type=float,
+        default=None,
+        help="half-range of the traffic's speeds [km/h]: three speeds v−Δ, v, v+Δ "
+        "(default one speed)",
+    )
+    add_height_irregularity_arguments(model)
     p.add_argument("--quiet", action="store_true", help="no summary on the terminal")
 
 
 def _model_request(args: argparse.Namespace) -> dict | None:
+    """The model options given, keyed by option, checked before any work is done."""
     names = ("preset", "speed_kmh", "passes_per_day", "passes_per_year", "current_a")
     given = {n: getattr(args, n) for n in names if getattr(args, n) is not None}
     for name in names[1:]:
         if name in given and not given[name] > 0:
             raise InputError(f"--{name.replace('_', '-')}: must be positive, got {given[name]:g}")
+    if args.speed_spread_kmh is not None:
+        given["speed_spread_kmh"] = args.speed_spread_kmh
+    if args.height_irregularity != "none":
+        given["height_irregularity"] = args.height_irregularity
+        given["irregularity_seed"] = args.irregularity_seed
     if given and "preset" not in given:
-        raise InputError("--speed-kmh, --passes-per-*, --current-a: need --preset NAME")
+        raise InputError(
+            "--speed-kmh, --passes-per-*, --current-a, --speed-spread-kmh, "
+            "--height-irregularity: need --preset NAME"
+        )
     if "preset" in given:
+        from cwa.commands._case import height_irregularity, traffic_speeds
         from cwa.sim.presets import get_preset
 
         try:
-            get_preset(given["preset"])
+            preset = get_preset(given["preset"])
         except InputError as exc:
             raise InputError(f"--preset: {exc}") from None
+        if "speed_kmh" in given and "speed_spread_kmh" in given:
+            traffic_speeds(given["speed_kmh"], given["speed_spread_kmh"], 3)
+        elif "speed_spread_kmh" in given:
+            raise InputError("--speed-spread-kmh: needs --speed-kmh")
+        height_irregularity(args.height_irregularity, args.irregularity_seed, preset.catenary)
     return {f"--{k.replace('_', '-')}": v for k, v in given.items()} or None
 
 
@@ -118,6 +142,7 @@ def _comparison(findings, request: dict | None):
     series = findings[0].aligned
     if series.years.size < 2:
         return None, None
+    from cwa.commands._case import height_irregularity
     from cwa.compare.locations import structure_positions
     from cwa.compare.run import CompareCase, compare_survey
     from cwa.sim.presets import get_preset
@@ -125,6 +150,11 @@ def _comparison(findings, request: dict | None):
 
     preset = get_preset(request["preset"])
     speed = float(request["speed_kmh"])
+    irregularity, _ = height_irregularity(
+        request.get("height_irregularity", "none"),
+        int(request.get("irregularity_seed", 0)),
+        preset.catenary,
+    )
     per_year = MONTHS_PER_YEAR * passes_per_month(
         request.get("passes_per_day"), request.get("passes_per_year")
     )
@@ -132,11 +162,12 @@ def _comparison(findings, request: dict | None):
         catenary=preset.catenary,
         pantograph=preset.pantograph,
         run_settings=preset.settings(speed),
-        speeds=speed_spread(speed, 0.0),
+        speeds=speed_spread(speed, float(request.get("speed_spread_kmh", 0.0))),
         passes_per_year=per_year,
         current_a=float(request["current_a"]),
         survey_offset_m=None,
         wires_per_contact=preset.catenary.contact_wires,
+        height_irregularity=irregularity,
     )
     comparison = compare_survey(series, case, ["mechanical"], (), max_workers=2)
     return comparison, structure_positions(preset.catenary, None)
