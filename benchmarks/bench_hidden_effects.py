@@ -33,6 +33,9 @@ hidden effect, noise floor of the held-out pair, RMSE against the truth:
   downstream of it; no candidate significant. With ``concentrated_mass`` a candidate
   the search keeps 313.25 m and 14.1 kg (truth 313.6 m, 13 kg), ranked first, not
   significant (ΔRMSE 0.032 against 2 SE 0.043 mm, ΔBIC −1108).
+* ``--only arcing --seeds 501,520,521,522,523,524`` (209 s): ranked first on all six,
+  significant on four, every criterion met on two (501, 521); cuts 31–57 %, truth cuts
+  42–61 %, shares 2.6–3.2× the floor.
 * Before the one-sided steps (floor on a central gradient; k3 × 5e6, steady arm at 600
   passes, a 10 kg removal mass): arcing 3.3×, −48 %, floor 0.066 (1.99×), truth −60.4 %;
   joule 3.5×; running_direction 4.0×; steady_arm_mass 3.4×, −62 %, truth −77 %;

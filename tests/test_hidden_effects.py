@@ -43,11 +43,11 @@ five pits 6–7 m after the supports, which lost 1.4–3.2 mm a year and were na
 than a bin: the measured loss was up to 1.6 mm off the truth there. The cut was 27 %
 (truth 31 %), never significant, and 45 % (54 %) even with the truth's own wire and
 traffic given to the model. Evaluating the wear terms on 0.1 m sub-bins did not help
-(27 %) and was not kept. The margin is thin, and other seeds show it (k3 × 5e6 and
-the floor with a central gradient, 2026-12-14): on 520–524 arcing was ranked first on
-all five, significant on four and met every criterion on one (521), with cuts of
-30–59 % (truth 40–60 %; the 60 % is the criterion that missed) and shares 2.6–3.4×
-the floor.
+(27 %) and was not kept. The margin is thin, and other seeds show it (``--only arcing
+--seeds 501,520,...,524``, 209 s): ranked first on all six, significant on four, every
+criterion met on two (501, 521), cuts 31–57 %, truth cuts 42–61 % (the 60 % is the
+criterion that misses most) and shares 2.6–3.2× the floor (the same picture with
+k3 × 5e6 and the floor's central gradient: two of six, truth 40–60 %).
 
 * ``second_pantograph`` and ``speed_spread`` are ranked first and significant, but the
   heavy traffic that gives them a share of 3× the floor (they change each pass's wear
