@@ -402,7 +402,8 @@ def yearly_loss_noise_floor(
     relative_shift_m : mapping of int to float, optional
         A further misalignment of each campaign against the one before [m], by the
         later campaign's year (e.g. :func:`cwa.compare.run.forecast_alignment_check`);
-        it and its sum since the reference add to the alignment part of the pairs.
+        each campaign is then off the wire by their sum since the reference, and the
+        one-sided step error of that offset adds to the alignment part of its pairs.
 
     Returns
     -------
