@@ -428,7 +428,15 @@ def yearly_loss_noise_floor(
     rounding_var = resolution_mm**2 / 12.0
     thickness = series.avg_thickness_mm
     years = [int(y) for y in series.years]
-    gains = {y: _gains(_grid_phase(series, y)) for y in years}
+    phases = {y: _grid_phase(series, y) for y in years}
+    gains = {y: _gains(f) for y, f in phases.items()}
+    step_gains = {y: _step_gain(f) for y, f in phases.items()}
+    # misalignments the shift estimate cannot see (the worn pattern moving along the
+    # wire): campaign y off the wire by G_y = Σ δ since the reference, δ each campaign's
+    # offset against the one before
+    relative = relative_shift_m or {}
+    offsets = np.cumsum([0.0] + [float(relative.get(y, 0.0)) for y in years[1:]])
+    cumulative = dict(zip(years, offsets.tolist(), strict=True))
     # One white error for the whole survey (one coach, one rounding): resampling error
     # and true bin-scale wear only add to each pair's estimate, so the smallest
     # estimate over all campaign pairs is the least contaminated.
@@ -475,18 +483,11 @@ def yearly_loss_noise_floor(
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", RuntimeWarning)  # no step beside a lone bin
                 steps = np.nan_to_num(np.nanmean(squared, axis=0))
-            white = s2 * _step_gain(_grid_phase(series, year))
+            white = s2 * step_gains[year]
             alignment_var = alignment_var + np.maximum(0.0, steps - white) * (sigma_shift / dx) ** 2
         if relative_shift_m:
-            # misalignments the shift estimate cannot see (the worn pattern moving along
-            # the wire): campaign y off the wire by G_y = Σ δ since the reference, δ
-            # each campaign's offset against the one before. Each campaign's error is
-            # the one-sided step of its own profile, so the pair's is
-            # (G_k·step_k − G_k+1·step_k+1)/dx, bin by bin.
-            cumulative = {
-                y: sum(float(relative_shift_m.get(z, 0.0)) for z in years[1 : i + 1])
-                for i, y in enumerate(years)
-            }
+            # each campaign's error is the one-sided step of its own profile at its
+            # offset G, so the pair's is (G_k·step_k − G_k+1·step_k+1)/dx, bin by bin
             unseen = _shift_error(thickness[k], cumulative[y0], dx) - _shift_error(
                 thickness[k + 1], cumulative[y1], dx
             )
