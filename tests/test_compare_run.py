@@ -8,18 +8,20 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from cwa.analysis.alignment import AlignedSeries, align_survey
+from cwa.analysis.alignment import AlignedSeries, align_series, align_survey
 from cwa.compare.dynamic import dynamic_effects, is_dynamic
 from cwa.compare.effects import builtin_effects
 from cwa.compare.run import (
+    CHECKED_FLOOR_RATIO,
     MIN_TRAINING_BINS,
     CompareCase,
+    checked_floor_notes,
     compare_survey,
     interval_conditions,
     simulate_wires,
     wear_offset,
 )
-from cwa.compare.scores import loss_scores
+from cwa.compare.scores import loss_scores, yearly_loss_noise_floor
 from cwa.compare.summary import diagnosis_dict, explain_step, summary_lines
 from cwa.errors import InputError
 from cwa.sim.model import RunSettings
@@ -417,3 +419,30 @@ def test_a_height_irregularity_given_to_the_case_reaches_every_run(tmp_path):
     near = np.abs(x - 10.0) < 2.0
     assert change[near].max() > 20.0
     assert change[np.abs(x - 10.0) > 8.0].max() < 0.5 * change[near].max()
+
+
+def test_a_floor_raised_by_the_alignment_check_gets_a_note_naming_the_pair():
+    # A wire thinning linearly along the line (0.05 mm/m) that loses 0.1 mm a year
+    # everywhere: a campaign 1 m off the wire that the alignment cannot see errs by
+    # 1 × 0.05 = 0.05 mm in every bin, above the white floor of ≈ 0.04 mm, so the
+    # checked floor of its pair rises past CHECKED_FLOOR_RATIO and that pair alone
+    # gets a note, by name.
+    x = np.arange(400) * 0.5
+    g = -0.05  # [mm/m]
+    profiles = [11.5 + g * x - 0.1 * k for k in range(3)]
+    years = [2020, 2021, 2022]
+    series = align_series(
+        {y: x for y in years},
+        dict(zip(years, profiles, strict=True)),
+        dict(zip(years, profiles, strict=True)),
+        max_shift_m=0.0,
+        sampling_interval_m=0.5,
+    )
+    own = yearly_loss_noise_floor(series)
+    # 2022 alone is 1 m off its predecessor: only the second pair carries its error
+    checked = yearly_loss_noise_floor(series, relative_shift_m={2021: 0.0, 2022: 1.0})
+    ratios = [c.total_mm / o.total_mm for o, c in zip(own.pairs, checked.pairs, strict=True)]
+    assert ratios[0] == pytest.approx(1.0) and ratios[1] > CHECKED_FLOOR_RATIO
+    notes = checked_floor_notes(own, checked)
+    assert len(notes) == 1 and notes[0].startswith("pair 2021–2022:")
+    assert checked_floor_notes(own, own) == []

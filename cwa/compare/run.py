@@ -582,6 +582,7 @@ def compare_survey(
                 "(heavy wear grows downstream) and the alignment followed it, an error the "
                 "noise floor does not include"
             )
+    notes.extend(checked_floor_notes(noise, noise_checked))
     signatures = {}
     for name, (effect, runs) in tried.items():
         if runs == ():
@@ -745,6 +746,36 @@ MIN_TRAINING_BINS = 3
 #: Gap between the alignment and the model's forecast worth a warning [m]: a fifth of
 #: the 0.5 m bin, twice what the correlation alignment achieves on a lightly worn wire.
 ALIGNMENT_CHECK_M = 0.1
+#: Ratio of the floor with the alignment check to the survey's own floor worth a note
+#: [-]: the 20 % issue 5 allows the floor against the actual measurement error.
+CHECKED_FLOOR_RATIO = 1.2
+
+
+def checked_floor_notes(noise: NoiseFloor, checked: NoiseFloor) -> list[str]:
+    """Notes for the pairs whose floor with the alignment check is well above their own.
+
+    Small gaps of :func:`forecast_alignment_check` (below :data:`ALIGNMENT_CHECK_M`)
+    add up over the campaigns: a pair whose campaigns sit 0.1–0.2 m off the wire has a
+    larger error than its floor says although no single gap is worth a warning. On the
+    null trial of seed 601 (:mod:`cwa.trials`) the last pair's floor is 0.101 mm against
+    an actual error of 0.175 mm, its checked floor 0.150 mm (a note); on seed 603 two
+    pairs get a note, one of them (checked 0.139 mm, actual 0.125 mm) an over-estimate.
+    When the base model misses an effect its forecast is biased too, so the note says
+    both.
+    """
+    notes = []
+    for own, with_check in zip(noise.pairs, checked.pairs, strict=True):
+        ratio = with_check.total_mm / own.total_mm
+        if ratio > CHECKED_FLOOR_RATIO:
+            y0, y1 = own.years
+            notes.append(
+                f"pair {y0}–{y1}: with the base model's alignment check the noise floor is "
+                f"{with_check.total_mm:.3f} mm, {ratio:.1f}× the survey's own "
+                f"{own.total_mm:.3f} mm: the worn pattern probably moved along the wire and "
+                "the alignment followed it (heavy one-way wear), or the base model misses an "
+                "effect; residuals near the survey's floor may be measurement error"
+            )
+    return notes
 
 
 def forecast_alignment_check(

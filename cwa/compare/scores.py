@@ -75,6 +75,14 @@ true offset error is 0.1–0.5 m), so the floor does not include it: on the heav
 worn hidden-effect surveys (:mod:`cwa.trials`, the pattern moving up to 0.2 m a year)
 the actual error is up to 4.0× the floor of a pair, and 1.25–1.74× the whole survey's
 floor on five null trials (seeds 601–605; 1.40–2.07× with a central gradient in part 3).
+How heavy is heavy: on the null trials' line (one-way mechanical wear, seed 601) with
+the traffic varied, the whole survey's actual error over its floor is 1.02 at a mean loss
+of 0.17 mm a year, 1.09 at 0.27, 1.16 at 0.44, 1.26 at 0.59 and 1.45 at 0.73 (the trials'
+2000 passes a month); seeds 602 and 603 give 0.97 at 0.29 and 1.09 at ≈ 0.45 mm a year.
+The campaigns' true offset error grows with the wear itself, by ≈ 0.085 m per mm of mean
+loss since the reference campaign on all eight surveys; the bundled example wears
+0.09 mm a year. The comparison notes the pairs whose floor with the alignment check
+below is more than 20 % above their own (:func:`cwa.compare.run.checked_floor_notes`).
 The comparison estimates the movement from the base model's forecast
 (:func:`cwa.compare.run.forecast_alignment_check`, passed here as
 ``relative_shift_m``) and reports that floor beside this one. Where the base model is
