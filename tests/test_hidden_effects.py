@@ -92,6 +92,7 @@ from __future__ import annotations
 
 import functools
 
+import numpy as np
 import pytest
 
 from cwa.trials import mass_trial, null_trials, removal_trial, run_trial, standard_trials
@@ -217,18 +218,21 @@ def test_the_alignment_check_flags_the_migrating_pattern_of_heavy_traffic():
     """On the second-pantograph survey the alignment followed the worn pattern.
 
     Measured: the alignment put campaigns 2–4 0.19, 0.36 and 0.50 m short of where they
-    were; the base model's forecast lines each up 0.24–0.26 m further on than the one
-    before, and the floor with those offsets is 0.63 mm against a measurement error of
-    0.42 mm, where the survey's own floor says 0.105 mm (an over-estimate now that the
-    floor takes one-sided steps: the base model, missing the second pantograph,
-    forecasts a biased movement; 0.31 mm with a central gradient).
+    were; the chain of the base model's forecasts puts them 0.25, 0.42 and 0.50 m
+    further on, and the floor of the held-out pair with those offsets is 0.35 mm
+    against a measurement error of 0.42 mm, where the survey's own floor says 0.105 mm
+    (unchained forecasts summed to 0.26, 0.52 and 0.77 m and a floor of 0.63 mm).
     """
     result = _result("second_pantograph")
     comparison = result.comparison
-    assert all(gap > 0.1 for gap in comparison.alignment_check_m.values())
+    offsets = np.cumsum(list(comparison.alignment_check_m.values()))
+    assert offsets.size == 3 and np.all(offsets > 0.1), offsets
     assert sum("lines up" in note for note in comparison.warnings) == 3
+    # each pair's floor with the check is well above its own: a note for each
+    assert sum(note.startswith("pair ") for note in comparison.warnings) == 3
     checked = float(comparison.noise_with_alignment_check.pair_mm[-1])
     error = result.measurement_error_mm
     assert abs(checked - error) < abs(result.floor_mm - error)
-    # a lightly worn line gets no warning
-    assert not any("lines up" in note for note in _result("joule").comparison.warnings)
+    # on the joule survey the pattern moves 0.05 m in three years: neither warning
+    notes = _result("joule").comparison.warnings
+    assert not any("lines up" in note or note.startswith("pair ") for note in notes)

@@ -261,8 +261,9 @@ class Comparison:
         ``position_m`` in survey coordinates and ``mass_kg``; ``steady_arm_mass``:
         ``mass_kg``), by effect name.
     alignment_check_m : dict of int to float
-        Offset of each later campaign against the base model's forecast of it [m]
-        (:func:`forecast_alignment_check`).
+        Offset of each later campaign against the one before, both placed by the chain
+        of the base model's forecasts [m] (:func:`forecast_alignment_check`); their sum
+        since the reference is the campaign's own offset.
     noise_with_alignment_check : NoiseFloor or None
         The noise floor with those offsets as further misalignments: an upper estimate
         where the worn pattern moves (the model's forecast may be biased too); ``noise``
@@ -574,7 +575,9 @@ def compare_survey(
     base_intervals = [conditions(k, base_runs) for k in range(n_intervals)]
     alignment_check = forecast_alignment_check(series, measured, base_intervals, wear_terms)
     noise_checked = yearly_loss_noise_floor(series, relative_shift_m=alignment_check)
-    for year, gap in alignment_check.items():
+    for year, gap in zip(
+        alignment_check, np.cumsum(list(alignment_check.values())).tolist(), strict=True
+    ):
         if abs(gap) > ALIGNMENT_CHECK_M:
             notes.append(
                 f"campaign {year}: the base model's forecast of it lines up {gap:+.2f} m from "
@@ -758,8 +761,8 @@ def checked_floor_notes(noise: NoiseFloor, checked: NoiseFloor) -> list[str]:
     add up over the campaigns: a pair whose campaigns sit 0.1–0.2 m off the wire has a
     larger error than its floor says although no single gap is worth a warning. On the
     null trial of seed 601 (:mod:`cwa.trials`) the last pair's floor is 0.101 mm against
-    an actual error of 0.175 mm, its checked floor 0.150 mm (a note); on seed 603 two
-    pairs get a note, one of them (checked 0.139 mm, actual 0.125 mm) an over-estimate.
+    an actual error of 0.175 mm, its checked floor 0.139 mm (a note); on seed 603 two
+    pairs get a note, one of them (checked 0.135 mm, actual 0.125 mm) an over-estimate.
     When the base model misses an effect its forecast is biased too, so the note says
     both.
     """
@@ -791,30 +794,45 @@ def forecast_alignment_check(
     (a worn spot raises the force just after it), and the correlation follows the
     pattern rather than the wire. The forecast of campaign k+1 is campaign k minus the
     modelled loss of the interval (the base model's wear terms, scaled to the measured
-    mean loss); it carries the pattern's movement as the model sees it. The returned
-    offset (distance to add to campaign k+1's aligned positions to match the forecast)
-    is a check on the alignment, not a correction: a model missing an effect forecasts
-    a biased pattern too.
+    mean loss); it carries the pattern's movement as the model sees it. The forecasts
+    are chained from the first campaign (the reference, on the wire by definition):
+    campaign k enters the forecast of k+1 at the place its own forecast put it, since a
+    misplaced campaign k would pass its error on as half-relative, half-absolute (on
+    the null trial of seed 601, :mod:`cwa.trials`, the noise-free loss as forecast finds
+    the campaigns' true offset errors of 0.081, 0.135 and 0.188 m as 0.065, 0.133 and
+    0.203 m chained, and as 0.060, 0.149 and 0.244 m summed from unchained forecasts).
+    The returned offsets are a check on the alignment, not a correction: a model
+    missing an effect forecasts a biased pattern too.
 
     Returns
     -------
     dict of int to float
-        Offset [m] by campaign year (the second campaign on).
+        Offset [m] of each campaign (the second on) against the one before, both placed
+        by the chain: the distance to add to its aligned positions, less the previous
+        campaign's; their sum since the reference is the campaign's own offset.
     """
     dx = float(series.sampling_interval_m)
     out: dict[int, float] = {}
+    placed = series.avg_thickness_mm[0]  # the reference campaign, on the wire
+    previous = 0.0
     for k, interval in enumerate(intervals):
         modelled = sum(np.asarray(e.loss_mm(interval), dtype=float) for e in wear_terms)
         ok = np.isfinite(measured_mm[k]) & np.isfinite(modelled)
         if ok.sum() < 10 or not np.nanmean(modelled[ok]) > 0:
-            continue
+            break  # the chain needs every link
         scale = float(np.mean(measured_mm[k][ok]) / np.mean(modelled[ok]))
-        forecast = series.avg_thickness_mm[k] - scale * modelled
+        forecast = placed - scale * modelled
         year = int(series.years[k + 1])
         position, avg, low = series.reported[year]
         profile, _ = resample_to_grid(position, avg, low, series.position_m, dx)
         gap, _ = estimate_shift(forecast, profile, dx, 4.0 * dx)
-        out[year] = float(gap)
+        # once more on the moved profile, as the alignment itself refines its offset
+        moved, _ = resample_to_grid(position + gap, avg, low, series.position_m, dx)
+        extra, _ = estimate_shift(forecast, moved, dx, 2.0 * dx)
+        gap += extra
+        placed, _ = resample_to_grid(position + gap, avg, low, series.position_m, dx)
+        out[year] = float(gap - previous)
+        previous = gap
     return out
 
 

@@ -86,11 +86,15 @@ below is more than 20 % above their own (:func:`cwa.compare.run.checked_floor_no
 The comparison estimates the movement from the base model's forecast
 (:func:`cwa.compare.run.forecast_alignment_check`, passed here as
 ``relative_shift_m``) and reports that floor beside this one. Where the base model is
-the truth's (the null trials) the actual error is 0.94–1.46× that floor; where the base
-model misses the hidden effect its forecast is biased and that floor over-estimates
-(actual/floor 0.87 with a speed spread hidden, 0.68 a second pantograph, 0.72 reversed
-traffic, 0.57 a concentrated mass), which is why it is not the floor the comparison is
-judged against. Arc pits narrower than a bin are the other case: the curvature model of
+the truth's (the null trials, seeds 601–605) the whole survey's actual error is
+0.99–1.45× that floor (1.25–1.74× its own): the forecasts find 0.2–1.4 times the first
+campaign's offset error, which the later ones inherit. Where the base model misses the
+hidden effect its forecast is biased and that floor may over-estimate: actual/floor 1.05
+with a second pantograph hidden and 1.14 with a speed spread (3.2× and 2.0× their own;
+the forecasts find the campaigns' offset errors of up to 0.50 m within 0.07 m), but 0.73
+with reversed traffic (which the base model forecasts moving although it does not),
+0.71 with steady-arm masses and 0.56 with a concentrated mass. That is why it is not the
+floor the comparison is judged against. Arc pits narrower than a bin are the other case: the curvature model of
 part 2 misses most of their resampling error (1.5–2.1× on the survey of the arcing trial
 on a straight wire; 1.1–1.8× on the irregular line it now runs on).
 """
