@@ -17,11 +17,12 @@ from cwa.compare.run import (
     CompareCase,
     checked_floor_notes,
     compare_survey,
+    forecast_alignment_check,
     interval_conditions,
     simulate_wires,
     wear_offset,
 )
-from cwa.compare.scores import loss_scores, yearly_loss_noise_floor
+from cwa.compare.scores import loss_scores, yearly_loss_mm, yearly_loss_noise_floor
 from cwa.compare.summary import diagnosis_dict, explain_step, summary_lines
 from cwa.errors import InputError
 from cwa.sim.model import RunSettings
@@ -446,3 +447,43 @@ def test_a_floor_raised_by_the_alignment_check_gets_a_note_naming_the_pair():
     notes = checked_floor_notes(own, checked)
     assert len(notes) == 1 and notes[0].startswith("pair 2021–2022:")
     assert checked_floor_notes(own, own) == []
+
+
+def test_the_chained_forecast_finds_where_a_migrating_pattern_put_each_campaign():
+    # A worn pattern that moves 0.2 m downstream a year over a wire losing 0.3 mm a year:
+    # the correlation alignment follows the pattern and so puts campaign k 0.2·k m short
+    # of where it was measured. Given the true loss as the model's, the chained
+    # forecasts must find those offsets: 0.2, 0.4 and 0.6 m since the reference
+    # (measured 0.19, 0.41, 0.59; unchained forecasts, each from the campaign as the
+    # alignment placed it, summed to 0.18, 0.48, 0.66).
+    rng = np.random.default_rng(7)
+    fine = np.arange(0.0, 300.0, 0.01)
+    texture = np.convolve(rng.normal(size=fine.size), np.ones(150) / 150.0, mode="same")
+    texture *= 0.3 / texture.std()
+    dx, move, years = 0.5, 0.2, [2020, 2021, 2022, 2023]
+    x = np.arange(20.0, 280.0, dx)
+
+    def campaign(k):
+        thickness = 11.0 - 0.3 * k + np.interp(fine - move * k, fine, texture)
+        return np.array([thickness[np.abs(fine - c) < dx / 2].mean() for c in x])
+
+    true = [campaign(k) for k in range(len(years))]
+    series = align_series(
+        {y: x for y in years},
+        dict(zip(years, true, strict=True)),
+        dict(zip(years, true, strict=True)),
+        sampling_interval_m=dx,
+    )
+    assert series.shift_m[2023] == pytest.approx(-0.6, abs=0.05)  # followed the pattern
+    losses = [true[k] - true[k + 1] for k in range(len(years) - 1)]
+    on_grid = [np.interp(series.position_m, x, loss) for loss in losses]
+
+    class TrueLoss:
+        def loss_mm(self, k):
+            return on_grid[k]
+
+    check = forecast_alignment_check(
+        series, yearly_loss_mm(series), range(len(losses)), [TrueLoss()]
+    )
+    found = np.cumsum([check[y] for y in years[1:]])
+    np.testing.assert_allclose(found, [0.2, 0.4, 0.6], atol=0.02)
