@@ -8,9 +8,20 @@ adding it (% cut) and the floor, the RMSE against the noise-free truth before �
 and the three criteria of issue 5. Then every candidate's ΔRMSE, two bootstrap SE and
 ΔBIC, and the wall time.
 
-Measured on 2026-12-15 (2 workers, 580 s in all), with part 3 of the noise floor on
-one-sided steps (:mod:`cwa.compare.scores`), held-out RMSE before → after adding the
-hidden effect, noise floor of the held-out pair, RMSE against the truth:
+Measured on 2026-12-15 (2 workers, 819 s in all since ``presag`` joined the catalogue,
+a candidate in every trial; 580 s before, with the same figures for the others), with
+part 3 of the noise floor on one-sided steps (:mod:`cwa.compare.scores`), held-out RMSE
+before → after adding the hidden effect, noise floor of the held-out pair, RMSE against
+the truth:
+
+* ``presag`` (the contact wire hung level where the EN 50318 line says 0.055 m, 300 km/h,
+  800 passes a month) 4.3×, rank 1, significant: 0.183 → 0.095 mm (−48 %), floor 0.053
+  (1.79×), measurement error 0.080; truth 0.171 → 0.035 (−79 %); the search keeps 0 m.
+  All criteria met. As a candidate elsewhere it is significant only on the
+  second-pantograph survey, ranked third there. On seeds 531–534 every criterion is
+  met too (shares 3.6–4.1×, cuts 54–56 %, truth cuts 81–83 %); twice the design
+  (0.11 m) is found (0.11 m kept, first, significant, cut 42 %) with a truth cut of
+  16 % and a share of 2.7×.
 
 * ``joule`` 3.4× floor, rank 1, significant: 0.154 → 0.054 mm (−65 %), floor 0.051;
   truth 0.147 → 0.023 mm (−85 %). All criteria met.
@@ -45,8 +56,8 @@ hidden effect, noise floor of the held-out pair, RMSE against the truth:
   2.6–3.4× the floor. On a straight wire (the scenario before, k3 × 1.2e7, three model
   speeds) seeds 520–524 were ranked first and significant on none, with cuts of
   8–44 %: the arc loss sat in pits narrower than a bin.
-* null: 0 significant of 25 candidate fits over five seeds (arcing is not fitted: no
-  contact loss on that line); the measurement error of the held-out pair is 1.1–2.3×
+* null: 0 significant of 30 candidate fits over five seeds (25 before ``presag``;
+  arcing is not fitted: no contact loss on that line); the measurement error of the held-out pair is 1.1–2.3×
   the floor there (1.3–2.9× before the one-sided steps; the
   heavy traffic's wear pattern migrates and the alignment follows it, see
   ``tests/test_hidden_effects.py``).

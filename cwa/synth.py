@@ -4,8 +4,9 @@ A *truth model* is the wear-evolution loop (:func:`cwa.wear.evolution.evolve_wea
 run with a chosen set of wear terms (names from the effect catalogue,
 :func:`cwa.compare.effects.builtin_effects`) and optional dynamic truths: a second
 pantograph, a share of the traffic running toward decreasing position, concentrated
-masses on the contact wire (``point_masses``, at survey positions) and a mass at every
-steady arm (``steady_arm_mass_kg``). Its
+masses on the contact wire (``point_masses``, at survey positions), a mass at every
+steady arm (``steady_arm_mass_kg``) and a contact wire whose pre-sag as built is not the
+design's (``presag_m``). Its
 noise-free thickness after every year of traffic is binned like a measuring coach does
 and given the artefacts of a real survey, as the bundled example does
 (:mod:`cwa.example_data`, REFERENCE.md §1): bins of 0.5 m with the bin average and the
@@ -84,9 +85,11 @@ from cwa.compare.effects import (
     select_effects,
 )
 from cwa.errors import InputError
+from cwa.sim.assembly import build_mesh
 from cwa.sim.model import Catenary, ContactOffset, Pantograph, RunSettings, point_masses
 from cwa.sim.results import SimulationResult
 from cwa.sim.run import simulate
+from cwa.sim.statics import find_shape
 from cwa.wear.evolution import (
     MONTHS_PER_YEAR,
     EvolutionResult,
@@ -195,6 +198,9 @@ class TruthSettings:
         analysed section).
     steady_arm_mass_kg : float
         Mass added to every steady arm's in the truth [kg] (``steady_arm_mass``), >= 0.
+    presag_m : float or None
+        Pre-sag of the contact wire at midspan as built in the truth [m], >= 0, in place
+        of the catenary's design value (``presag``); None: as designed.
     height_irregularity_rms_mm : float
         RMS of the line's installation height irregularity [mm], >= 0 (0: none), the
         documented profile of :func:`cwa.wear.irregularity.installation_irregularity`
@@ -217,6 +223,7 @@ class TruthSettings:
     arc_k3_factor: float = ARC_K3_FACTOR
     point_masses: tuple[tuple[float, float], ...] = ()
     steady_arm_mass_kg: float = 0.0
+    presag_m: float | None = None
     height_irregularity_rms_mm: float = 0.0
     first_year: int = 2021
 
@@ -246,6 +253,8 @@ class TruthSettings:
             raise InputError(f"arc_k3_factor must be > 0, got {self.arc_k3_factor}")
         if not (math.isfinite(self.steady_arm_mass_kg) and self.steady_arm_mass_kg >= 0):
             raise InputError(f"the steady-arm mass must be >= 0 kg, got {self.steady_arm_mass_kg}")
+        if self.presag_m is not None and not (math.isfinite(self.presag_m) and self.presag_m >= 0):
+            raise InputError(f"the pre-sag must be >= 0 m, got {self.presag_m}")
         rms = self.height_irregularity_rms_mm
         if not (math.isfinite(rms) and rms >= 0):
             raise InputError(f"the height irregularity's RMS must be >= 0 mm, got {rms}")
@@ -499,6 +508,24 @@ def synthesize_survey(
             steady_arm_mass_kg=catenary.steady_arm_mass_kg + truth.steady_arm_mass_kg,
             sources=catenary.sources,
         )
+    design_presag_m = catenary.max_presag_m
+    if truth.presag_m is not None:
+        catenary = dataclasses.replace(
+            catenary, max_presag_m=truth.presag_m, sources=catenary.sources
+        )
+        # checked before any simulation, in the words of the truth's setting
+        mesh = build_mesh(
+            catenary,
+            run_settings.element_length_m,
+            run_settings.elements_per_interval,
+            run_settings.mw_element_ratio,
+        )
+        try:
+            find_shape(catenary, mesh)
+        except InputError as exc:
+            raise InputError(
+                f"the truth's pre-sag of {truth.presag_m:g} m cannot hang on this line ({exc})"
+            ) from None
 
     truth_seq, texture_seq, survey_seq = np.random.SeedSequence(seed).spawn(3)
     rng = np.random.default_rng(truth_seq)
@@ -613,6 +640,8 @@ def synthesize_survey(
             {"position_m": float(x_m), "mass_kg": float(m)} for x_m, m in truth.point_masses
         ],
         "added_steady_arm_mass_kg": truth.steady_arm_mass_kg,
+        "design_presag_m": design_presag_m,
+        "presag_m": catenary.max_presag_m,
         "height_irregularity_rms_mm": truth.height_irregularity_rms_mm,
         "nominal_current_a": truth.current_a,
         "current_a": current_a,

@@ -106,6 +106,8 @@ def twin_of(truth: TruthSettings, hidden: str) -> TruthSettings:
         return dataclasses.replace(truth, point_masses=())
     if hidden == "steady_arm_mass":
         return dataclasses.replace(truth, steady_arm_mass_kg=0.0)
+    if hidden == "presag":
+        return dataclasses.replace(truth, presag_m=None)
     if hidden in truth.effects:
         return dataclasses.replace(truth, effects=tuple(e for e in truth.effects if e != hidden))
     raise ValueError(f"no twin for hidden effect {hidden!r}")
@@ -376,17 +378,24 @@ def standard_trials() -> list[Trial]:
       is low, unlike friction;
     * ``running_direction``: the Dutch line at 120 ± 3 km/h, 1000 A, 2300 passes a
       month, half of them reversed;
-    * the dynamic effects chosen for the issue's "two of your choice", on the EN 50318
-      line at 300 ± 3 km/h (its design speed, above the wear coefficients' fitted
-      160–200 km/h, which the comparison warns of), 500 A:
-      ``steady_arm_mass``, 6 kg at every steady arm (a heavy steel registration arm
-      and its clamps; the presets carry none), 800 passes a month, and
-      ``concentrated_mass``, 15 kg at the support at survey 60 m (a heavy fitting at a
-      registration point; a mass between droppers spreads its loss over the span, and
-      the search, which looks for a local feature, is then not run), 600 passes a
-      month. Its share is 2.7× the floor: a heavier mass or more traffic raises the
-      floor with the share (18 kg: 2.7×; 800 passes: 3.0× but a truth cut of 59.8 %;
-      21 kg: no local feature for the search; 1000 passes wear the wire through);
+    * the dynamic effects on the EN 50318 line at 300 ± 3 km/h (its design speed, above
+      the wear coefficients' fitted 160–200 km/h, which the comparison warns of), 500 A.
+      The two chosen for the issue's "two of your choice": ``steady_arm_mass``, 6 kg at
+      every steady arm (a heavy steel registration arm and its clamps; the presets
+      carry none), 800 passes a month; and ``presag``, a contact wire hung without the
+      design's 0.055 m of pre-sag (dropper lengths set for a level wire), 800 passes a
+      month, which wears ≈ 0.24 mm a year, light enough for the survey's noise floor to
+      hold (:mod:`cwa.compare.scores`). Kept as a trial too, ``concentrated_mass``,
+      15 kg at the support at survey 60 m (a heavy fitting at a registration point; a
+      mass between droppers spreads its loss over the span, and the search, which
+      looks for a local feature, is then not run), 600 passes a month. Its share is
+      2.7× the floor: a heavier mass or more traffic raises the floor with the share
+      (18 kg: 2.7×; 800 passes: 3.0× but a truth cut of 59.8 %; 16 kg at 800 passes
+      3.01× on this seed, 2.5–2.9× on seeds 511–514, two of which the search does not
+      run; 1000 passes wear the wire through). On this short, heavily worn survey the
+      residual of the model without a mass already has a local feature at the
+      support (contrast 5.8–12.9 against the 10 the search asks for, 9.1–10.2 with the
+      mass), so the search's trigger cannot tell the mass from the model's miss there;
     * ``second_pantograph``: C440 at 220 ± 3 km/h (the trailing pantograph's wave
       interaction grows with speed), 28 000 passes a month, every train with two
       pantographs 200 m apart;
@@ -426,6 +435,7 @@ def standard_trials() -> list[Trial]:
         **{**EN50318_BASE, "passes_per_month": 800.0}, steady_arm_mass_kg=6.0
     )
     mass = TruthSettings(**EN50318_BASE, point_masses=((60.0, 15.0),))
+    presag = TruthSettings(**{**EN50318_BASE, "passes_per_month": 800.0}, presag_m=0.0)
     cases = [
         ("arcing", "c440-3kv", arcing, BASE_SPREAD_KMH, 501, ARCING_SPEED_COUNT),
         ("joule", "c440-3kv", joule, BASE_SPREAD_KMH, 502, 3),
@@ -433,6 +443,7 @@ def standard_trials() -> list[Trial]:
         ("second_pantograph", "c440-3kv", second, BASE_SPREAD_KMH, 504, 3),
         ("speed_spread", "c440-3kv", spread, 0.0, 505, 3),
         ("steady_arm_mass", "en50318-2002", steady_arm, BASE_SPREAD_KMH, 506, 3),
+        ("presag", "en50318-2002", presag, BASE_SPREAD_KMH, 530, 3),
         ("concentrated_mass", "en50318-2002", mass, BASE_SPREAD_KMH, 510, 3),
     ]
     return [

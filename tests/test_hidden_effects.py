@@ -14,18 +14,27 @@ The criteria are the issue's, untouched:
   noise floor, and against the noise-free truth by ≥ 60 %.
 
 The issue asks for arcing, joule, running_direction and two dynamic effects of our
-choice: ``steady_arm_mass`` and ``concentrated_mass``. All five are ranked first and
-significant and meet both cuts; ``concentrated_mass`` misses the premise, with a share
-of 2.7× the floor (a strict xfail). It had 3.1× until part 3 of the noise floor
+choice: ``steady_arm_mass`` and ``presag``. All five meet every criterion. ``presag``
+(the contact wire hung level where the line says 0.055 m of pre-sag, EN 50318 line,
+800 passes a month, ≈ 0.24 mm a year) has a share of 4.3× the floor, RMSE 0.183 →
+0.095 mm (−48 %) against a floor of 0.053 mm, truth 0.171 → 0.035 mm (−79 %), the search
+keeping 0 m; on seeds 531–534 it meets every criterion too (shares 3.6–4.1×, cuts
+54–56 %, truth cuts 81–83 %). A pre-sag of twice the design (0.11 m) is found as well
+(0.11 m kept, ranked first and significant, cut 42 %) but its truth cut is 16 % and its
+share 2.7× the floor.
+
+``concentrated_mass``, the second dynamic effect before ``presag``, is kept: ranked
+first and significant, it meets both cuts but misses the premise, with a share of 2.7×
+the floor (a strict xfail). It had 3.1× until part 3 of the noise floor
 (:mod:`cwa.compare.scores`) took the one-sided step of a misplaced campaign instead of
 a central gradient, which halved the error at sharp worn spots; that raised the
 floors of these heavily worn surveys by 0–25 % (closer to their measurement error), and
 the arcing (k3 × 5e6 → 6e6), steady-arm (600 → 800 passes a month) and removal (10 →
 13 kg) scenarios were resized to keep their premise; a heavier concentrated mass or
-more traffic raises its floor with its share. ``second_pantograph`` and
-``speed_spread``, the dynamic effects tried first, are kept as trials too. They miss
-the cuts; they are strict xfails with the measured figures, so that a fix shows as an
-XPASS.
+more traffic raises its floor with its share (:func:`cwa.trials.standard_trials`).
+``second_pantograph`` and ``speed_spread``, the dynamic effects tried first, are kept
+as trials too. They miss the cuts; they are strict xfails with the measured figures,
+so that a fix shows as an XPASS.
 
 ``arcing`` meets every criterion on its own seed, at the margin: ranked first and
 significant, RMSE 0.293 → 0.148 mm (−49 %) against a noise floor of 0.088 mm (1.69×),

@@ -211,6 +211,24 @@ def test_steady_arm_mass_reaches_the_simulated_line_and_the_record():
     assert made.truth.record["added_steady_arm_mass_kg"] == 2.5
 
 
+def test_presag_as_built_reaches_the_simulated_line_and_the_record():
+    seen = []
+
+    def recording(catenary, pantograph, settings, **kwargs):
+        seen.append(catenary.max_presag_m)
+        return span_force_simulator(catenary, pantograph, settings, **kwargs)
+
+    assert LINE.max_presag_m == 0.0
+    made = _synth(truth=_truth(years=1, presag_m=0.02), simulator=recording)
+    assert seen and set(seen) == {0.02}
+    assert made.truth.record["presag_m"] == 0.02
+    assert made.truth.record["design_presag_m"] == 0.0
+    # without one the truth hangs the wire as designed
+    seen.clear()
+    _synth(truth=_truth(years=1), simulator=recording)
+    assert set(seen) == {LINE.max_presag_m}
+
+
 def test_height_irregularity_reaches_every_simulation_and_the_record():
     """The truth's line carries the documented profile of the RMS it names (the one a
     comparison is given with ``--height-irregularity RMS``), in every run."""
@@ -244,6 +262,8 @@ def test_height_irregularity_reaches_every_simulation_and_the_record():
         (dict(years=0), "years"),
         (dict(reverse_share=1.5), "reverse share"),
         (dict(steady_arm_mass_kg=-1.0), "steady-arm mass"),
+        (dict(presag_m=-0.01), "pre-sag"),
+        (dict(presag_m=float("nan")), "pre-sag"),
     ],
 )
 def test_bad_truth_settings(overrides, message):
@@ -361,6 +381,8 @@ def test_cli_same_seed_same_files_other_seed_other_survey(tiny, tmp_path, capsys
         ({"--truth-point-mass": "5:-2"}, "mass_kg must be a positive number"),
         ({"--truth-point-mass": "500:5"}, "lies outside the survey"),
         ({"--truth-steady-arm-mass-kg": "-2"}, "steady-arm mass must be >= 0 kg"),
+        ({"--truth-presag-m": "-0.01"}, "pre-sag must be >= 0 m"),
+        ({"--truth-presag-m": "1"}, "pre-sag of 1 m cannot hang on this line"),
         ({"--truth-height-irregularity-mm": "-1"}, "height irregularity's RMS must be >= 0"),
     ],
 )

@@ -82,6 +82,13 @@ def add_arguments(p) -> None:
         help="mass added at every steady arm in the truth [kg] (default 0)",
     )
     p.add_argument(
+        "--truth-presag-m",
+        type=float,
+        default=None,
+        help="pre-sag of the contact wire at midspan as built in the truth [m] (default: "
+        "the catenary's design)",
+    )
+    p.add_argument(
         "--truth-height-irregularity-mm",
         type=float,
         default=0.0,
@@ -153,6 +160,7 @@ def run(args) -> int:
         arc_k3_factor=arc_factor,
         point_masses=masses,
         steady_arm_mass_kg=args.truth_steady_arm_mass_kg,
+        presag_m=args.truth_presag_m,
         height_irregularity_rms_mm=args.truth_height_irregularity_mm,
         first_year=args.first_year,
     )

@@ -44,7 +44,9 @@ import numpy as np
 
 from cwa.compare.effects import Effect, EffectParameter, IntervalConditions
 from cwa.errors import InputError
-from cwa.sim.model import RunSettings
+from cwa.sim.assembly import build_mesh
+from cwa.sim.model import Catenary, RunSettings
+from cwa.sim.statics import find_shape
 from cwa.wear.evolution import SpeedDistribution
 
 #: Half-range of the speeds of the ``speed_spread`` variant when the base model runs
@@ -304,6 +306,119 @@ class SteadyArmMass:
         return ((dataclasses.replace(settings, added_steady_arm_mass_kg=added), 1.0),)
 
 
+#: Pre-sags ``presag`` tries first [m] [assumed: design pre-sags run from none to about
+#: 1/1000 of the span, 0.06 m in a 60 m span (REFERENCE.md §2: 0.055 m on the benchmark and
+#: EN 50318 lines, none on C440); an as-built wire can sit either side of its design].
+PRESAGS_M = (0.0, 0.03, 0.06, 0.09, 0.12)
+#: Range the local search may reach [m].
+PRESAG_RANGE_M = (0.0, 0.15)
+#: Steps of the local search [m]: half and a quarter of the first grid's spacing.
+PRESAG_STEPS_M = (0.015, 0.0075)
+
+
+@dataclass(frozen=True)
+class Presag:
+    """The contact wire's pre-sag as built, searched in place of the design's.
+
+    As :class:`SteadyArmMass`, a structural change that is not linear in its parameter,
+    so the pre-sag is searched by the training BIC: first :data:`PRESAGS_M`, then a
+    local search (:meth:`refine_grid`: steps of :data:`PRESAG_STEPS_M` either way) until
+    the best stays. Every variant runs the traffic's speeds on the wire with that
+    pre-sag in every span (``RunSettings.presag_m``); the fitted factor on its signature
+    is then ≈ the mechanical factor when the pre-sag is right. A grid point is (survey
+    position, pre-sag); the position is the survey's first bin and is not used.
+
+    Attributes
+    ----------
+    presags_m : tuple of float
+        Pre-sags tried first [m].
+    presag_range_m : (float, float)
+        Pre-sags the local search may reach [m].
+    steps_m : tuple of float
+        Steps of the local search [m].
+    rounds : int
+        Rounds of the local search at most.
+    """
+
+    presags_m: tuple[float, ...] = PRESAGS_M
+    presag_range_m: tuple[float, float] = PRESAG_RANGE_M
+    steps_m: tuple[float, ...] = PRESAG_STEPS_M
+    rounds: int = 4
+    name: str = "presag"
+    physics: str = (
+        "the contact wire hangs with another pre-sag than its design (dropper lengths set "
+        "off, the wire crept, its tension off its design value): its height, and the "
+        "stiffness the pantograph meets, vary otherwise from support to midspan"
+    )
+    signature: str = (
+        "a change repeated span after span, smooth along it and spread over the whole span "
+        "rather than at the supports alone"
+    )
+    without: str = "the contact wire hangs with its design pre-sag in every span"
+    needs: tuple[str, ...] = ("passes",)
+    #: Parameters chosen by the search (the pre-sag), counted in the criterion.
+    n_searched: int = 1
+
+    @property
+    def parameters(self) -> tuple[EffectParameter, ...]:
+        low, high = self.presag_range_m
+        return (
+            _share(self.name),
+            EffectParameter(
+                "presag_m",
+                "m",
+                True,
+                f"searched from {', '.join(f'{v:g}' for v in self.presags_m)} m in "
+                f"{low:g}–{high:g}",
+            ),
+        )
+
+    def search_grid(self, residual_mm, position_m) -> tuple[tuple[float, float], ...]:
+        """First (unused position, pre-sag [m]) points: every pre-sag of :attr:`presags_m`."""
+        x = np.asarray(position_m, dtype=float)
+        if x.size == 0:
+            return ()
+        return tuple((float(x[0]), float(v)) for v in self.presags_m)
+
+    def refine_grid(self, point, bin_m: float) -> tuple[tuple[float, float], ...]:
+        """The pre-sag ± each step of :attr:`steps_m`, inside :attr:`presag_range_m`."""
+        x_m, presag_m = point
+        low, high = self.presag_range_m
+        values = (round(presag_m + sign * step, 12) for step in self.steps_m for sign in (-1, 1))
+        return tuple((x_m, v) for v in values if low <= v <= high)
+
+    def admits(self, catenary: Catenary, settings: RunSettings, point) -> bool:
+        """Whether the line can hang its contact wire with the point's pre-sag.
+
+        A pre-sag the wire's weight cannot hold (about w·L²/(8T) at most, w the weight per
+        length, L the span, T the tension: 0.30 m on the EN 50318 line, 0.03 m in a 20 m
+        span) would put droppers in compression; the shape-finding of the run's own mesh
+        decides.
+        """
+        built = dataclasses.replace(catenary, max_presag_m=float(point[1]))
+        mesh = build_mesh(
+            built,
+            settings.element_length_m,
+            settings.elements_per_interval,
+            settings.mw_element_ratio,
+        )
+        try:
+            find_shape(built, mesh)
+        except InputError:
+            return False
+        return True
+
+    def describe(self, point) -> dict[str, float]:
+        """The searched parameter of a point: the contact wire's pre-sag at midspan [m]."""
+        return {"presag_m": float(point[1])}
+
+    def variant_runs(
+        self, settings: RunSettings, model_position_m: float, presag_m: float
+    ) -> tuple[tuple[RunSettings, float], ...]:
+        """The run on a wire with ``presag_m`` in every span (the position is not used)."""
+        return ((dataclasses.replace(settings, presag_m=float(presag_m)), 1.0),)
+
+
 #: First mass tried by ``concentrated_mass`` [kg] [assumed: between a heavy clamp or
 #: splice (≈ 2 kg) and a section insulator (≈ 10 kg and more)].
 SEARCH_START_MASS_KG = 5.0
@@ -329,7 +444,9 @@ def is_searched(effect: object) -> bool:
     A searched effect has ``search_grid(residual_mm, position_m)`` (first points),
     ``refine_grid(point, bin_m)`` (neighbours of a point), ``variant_runs(settings,
     model_position_m, value)`` (the runs of a point) and ``describe(point)`` (its
-    parameters by name), as :class:`ConcentratedMass`.
+    parameters by name), as :class:`ConcentratedMass`; optionally ``admits(catenary,
+    settings, point)``, whether the line can take a point at all (:class:`Presag`: a
+    pre-sag its droppers can hold), points it refuses being left out of the search.
     """
     return all(
         callable(getattr(effect, method, None))
@@ -473,12 +590,13 @@ class ConcentratedMass:
 
 
 def dynamic_effects() -> dict[str, DynamicEffect]:
-    """The built-in dynamic effects by name; the last two are searched."""
+    """The built-in dynamic effects by name; the last three are searched."""
     effects = (
         SpeedSpread(),
         SecondPantograph(),
         RunningDirection(),
         SteadyArmMass(),
+        Presag(),
         ConcentratedMass(),
     )
     return {e.name: e for e in effects}

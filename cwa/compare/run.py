@@ -922,18 +922,28 @@ def _search(
 
         return runs_of
 
+    def admitted(effect, points):
+        admits = getattr(effect, "admits", None)
+        if admits is None:
+            return tuple(points)
+        return tuple(p for p in points if admits(case.catenary, nominal, p))
+
     kept, found = {}, {}
     for name, effect in searching.items():
         coarse = effect.search_grid(residual, position)
         if not coarse:
             not_tried[name] = "the training residual has no local feature for it to explain"
             continue
+        coarse = admitted(effect, coarse)
+        if not coarse:
+            not_tried[name] = "the line can take none of its first points"
+            continue
         at_one_speed = ((nominal, 1.0),)
         tried = simulate_points(coarse, at_nominal(effect), at_one_speed)
         best = min(tried, key=lambda item: training_bic(name, item[1]))
         for _ in range(int(getattr(effect, "rounds", 1))):
             near = simulate_points(
-                effect.refine_grid(best[0], dx), at_nominal(effect), at_one_speed
+                admitted(effect, effect.refine_grid(best[0], dx)), at_nominal(effect), at_one_speed
             )
             better = min([best, *near], key=lambda item: training_bic(name, item[1]))
             if better[0] == best[0]:

@@ -94,9 +94,10 @@ with a second pantograph hidden and 1.14 with a speed spread (3.2× and 2.0× th
 the forecasts find the campaigns' offset errors of up to 0.50 m within 0.07 m), but 0.73
 with reversed traffic (which the base model forecasts moving although it does not),
 0.71 with steady-arm masses and 0.56 with a concentrated mass. That is why it is not the
-floor the comparison is judged against. Arc pits narrower than a bin are the other case: the curvature model of
-part 2 misses most of their resampling error (1.5–2.1× on the survey of the arcing trial
-on a straight wire; 1.1–1.8× on the irregular line it now runs on).
+floor the comparison is judged against. Arc pits narrower than a bin are the other case:
+the curvature model of part 2 misses most of their resampling error (1.5–2.1× on the
+survey of the arcing trial on a straight wire; 1.1–1.8× on the irregular line it now
+runs on).
 """
 
 from __future__ import annotations

@@ -298,6 +298,9 @@ class RunSettings:
     added_steady_arm_mass_kg : mass added to every steady arm's for this run [kg]
         (>= 0). Structural too, carried by the run for the same reason (the
         ``steady_arm_mass`` effect).
+    presag_m : pre-sag of the contact wire at midspan for this run [m] (>= 0), in place of
+        the catenary's design ``max_presag_m``; None keeps the design. Structural too,
+        carried by the run for the same reason (the ``presag`` effect: the wire as built).
     """
 
     speed_kmh: float
@@ -312,6 +315,7 @@ class RunSettings:
     reverse: bool = False
     added_cw_masses: tuple[tuple[float, float], ...] = ()
     added_steady_arm_mass_kg: float = 0.0
+    presag_m: float | None = None
 
     def __post_init__(self) -> None:
         _positive("speed_kmh", self.speed_kmh)
@@ -336,6 +340,8 @@ class RunSettings:
         # masses join the catenary (:func:`cwa.sim.run.simulate`)
         object.__setattr__(self, "added_cw_masses", point_masses(self.added_cw_masses, math.inf))
         _non_negative("added_steady_arm_mass_kg", self.added_steady_arm_mass_kg)
+        if self.presag_m is not None:
+            _non_negative("presag_m", self.presag_m)
 
     @property
     def speed_m_per_s(self) -> float:

@@ -386,6 +386,10 @@ def simulate(
             steady_arm_mass_kg=catenary.steady_arm_mass_kg + settings.added_steady_arm_mass_kg,
             sources=catenary.sources,
         )
+    if settings.presag_m is not None:
+        catenary = dataclasses.replace(
+            catenary, max_presag_m=settings.presag_m, sources=catenary.sources
+        )
     if settings.reverse:
         if not catenary.is_mirror_symmetric:
             raise InputError(
