@@ -57,8 +57,8 @@ the truth:
   speeds) seeds 520–524 were ranked first and significant on none, with cuts of
   8–44 %: the arc loss sat in pits narrower than a bin.
 * null: 0 significant of 30 candidate fits over five seeds (25 before ``presag``;
-  arcing is not fitted: no contact loss on that line); the measurement error of the held-out pair is 1.1–2.3×
-  the floor there (1.3–2.9× before the one-sided steps; the
+  arcing is not fitted: no contact loss on that line); the measurement error of the
+  held-out pair is 1.1–2.3× the floor there (1.3–2.9× before the one-sided steps; the
   heavy traffic's wear pattern migrates and the alignment follows it, see
   ``tests/test_hidden_effects.py``).
 
