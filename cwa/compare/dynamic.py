@@ -25,7 +25,8 @@ A **searched** dynamic effect (:func:`is_searched`) has parameters that enter th
 simulation itself and cannot be fitted linearly: ``concentrated_mass`` (an unmodelled
 point mass on the contact wire) searches its position and mass
 (:class:`ConcentratedMass`), ``steady_arm_mass`` (an unmodelled mass at every steady arm)
-its mass (:class:`SteadyArmMass`). Each point tried is a simulation variant at the nominal
+its mass (:class:`SteadyArmMass`), ``presag`` (the contact wire's pre-sag as built) its
+pre-sag (:class:`Presag`). Each point tried is a simulation variant at the nominal
 speed (``variant_runs``) whose signature is the change of the wear-term loss; the
 comparison keeps the point whose *training* fit has the lowest BIC (the held-out
 interval plays no part in the search), and simulates it at every speed of the traffic

@@ -259,7 +259,7 @@ class Comparison:
     searched : dict of str to dict
         The grid point each searched effect kept (``concentrated_mass``:
         ``position_m`` in survey coordinates and ``mass_kg``; ``steady_arm_mass``:
-        ``mass_kg``), by effect name.
+        ``mass_kg``; ``presag``: ``presag_m``), by effect name.
     alignment_check_m : dict of int to float
         Offset of each later campaign against the one before, both placed by the chain
         of the base model's forecasts [m] (:func:`forecast_alignment_check`); their sum
