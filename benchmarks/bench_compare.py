@@ -5,11 +5,14 @@ Runs the command on ``data/example/thickness.csv`` (600 m, 4 campaigns) with
 effect of the catalogue is tried (3 intervals × (1 base speed + 2 spread speeds + 1
 two-pantograph run + 1 reversed run) = 15 simulations on two processes, plus the
 searches: ``steady_arm_mass`` (3 intervals × (5 masses + 2 per round) + 3 runs of the
-mass kept) and ``concentrated_mass`` where the residual has a local feature (3
+mass kept), ``presag`` (3 intervals × (5 pre-sags + up to 4 per round) + 3 runs of the
+pre-sag kept) and ``concentrated_mass`` where the residual has a local feature (3
 intervals × up to 9 + 6 per round + 1 runs), and prints the wall time against the
 target of 3 minutes, the baseline, every candidate and what the searches kept.
-Measured 2026-12-14: 29.1 s on 2 workers (13.1 s before ``steady_arm_mass`` joined
-the catalogue); the example has no local feature, so the mass search is not run.
+Measured 2026-12-15: 36.6 s on 2 workers (20–29 s before ``presag`` joined the
+catalogue, 13.1 s before ``steady_arm_mass``); the example has no local feature, so the
+mass search is not run, and ``presag`` keeps 0 m (the line's design is 0.055 m), not
+significant (ΔRMSE 0.0005 mm, ΔBIC −2).
 Run: ``python benchmarks/bench_compare.py [--workers N]``.
 """
 
