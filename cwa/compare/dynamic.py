@@ -352,8 +352,9 @@ class Presag:
         "stiffness the pantograph meets, vary otherwise from support to midspan"
     )
     signature: str = (
-        "a change repeated span after span, smooth along it and spread over the whole span "
-        "rather than at the supports alone"
+        "a change repeated span after span, at the droppers across the whole span and not "
+        "at the supports alone: the pantograph meets the wire's rise and fall between "
+        "support and midspan at other places, so the pattern of force peaks shifts"
     )
     without: str = "the contact wire hangs with its design pre-sag in every span"
     needs: tuple[str, ...] = ("passes",)
