@@ -384,8 +384,9 @@ def standard_trials() -> list[Trial]:
       every steady arm (a heavy steel registration arm and its clamps; the presets
       carry none), 800 passes a month; and ``presag``, a contact wire hung without the
       design's 0.055 m of pre-sag (dropper lengths set for a level wire), 800 passes a
-      month, which wears ≈ 0.24 mm a year, light enough for the survey's noise floor to
-      hold (:mod:`cwa.compare.scores`). Kept as a trial too, ``concentrated_mass``,
+      month (≈ 0.24 mm a year between campaigns; the held-out pair's measurement error
+      is still 1.5× its floor, the pattern moving on this line too). Kept as a trial
+      too, ``concentrated_mass``,
       15 kg at the support at survey 60 m (a heavy fitting at a registration point; a
       mass between droppers spreads its loss over the span, and the search, which
       looks for a local feature, is then not run), 600 passes a month. Its share is
