@@ -21,7 +21,9 @@ the truth:
   second-pantograph survey, ranked third there. On seeds 531–534 every criterion is
   met too (shares 3.6–4.1×, cuts 54–56 %, truth cuts 81–83 %); twice the design
   (0.11 m) is found (0.11 m kept, first, significant, cut 42 %) with a truth cut of
-  16 % and a share of 2.7×.
+  16 % and a share of 2.7×: its campaigns sit 0.15–0.24 m off the wire (training pairs'
+  measurement error 0.133 mm), and 13 end bins the held-out pair does not measure carry
+  much of the truth error (37 % cut without them).
 
 * ``joule`` 3.4× floor, rank 1, significant: 0.154 → 0.054 mm (−65 %), floor 0.051;
   truth 0.147 → 0.023 mm (−85 %). All criteria met.

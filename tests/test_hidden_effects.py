@@ -21,7 +21,10 @@ choice: ``steady_arm_mass`` and ``presag``. All five meet every criterion. ``pre
 keeping 0 m; on seeds 531–534 it meets every criterion too (shares 3.6–4.1×, cuts
 54–56 %, truth cuts 81–83 %). A pre-sag of twice the design (0.11 m) is found as well
 (0.11 m kept, ranked first and significant, cut 42 %) but its truth cut is 16 % and its
-share 2.7× the floor.
+share 2.7× the floor: the pattern migrates faster there (campaigns 0.15–0.24 m off the
+wire, measurement error 0.133 mm in both training pairs, which the fit learns), and 13
+bins at the survey's ends that the held-out pair does not measure, where the model's
+wear offsets are bridged, carry much of the truth error (37 % cut without them).
 
 ``concentrated_mass``, the second dynamic effect before ``presag``, is kept: ranked
 first and significant, it meets both cuts but misses the premise, with a share of 2.7×
