@@ -31,7 +31,8 @@ the truth:
   truth 0.256 → 0.072 (−72 %). All criteria met.
 * ``arcing`` (C440 with a 3 mm RMS height irregularity, k3 × 6e6, five model speeds)
   3.2×, rank 1, significant: 0.293 → 0.148 (−49 %), floor 0.088 (1.69×), measurement
-  error 0.102; truth 0.267 → 0.104 (−61.1 %). All criteria met, at the margin.
+  error 0.102; truth 0.267 → 0.104 (−61.1 %; −59.99 % over the 707 bins the held-out
+  pair measures instead of the truth's 720). All criteria met, at the margin.
 * ``second_pantograph`` 3.6×, rank 1, significant: 0.418 → 0.360 (−14 %), floor 0.105
   but a measurement error of 0.420 mm; truth 0.314 → 0.271 (−14 %).
 * ``speed_spread`` 4.1×, rank 1, significant: 0.178 → 0.143 (−19 %), floor 0.068,

@@ -41,7 +41,9 @@ so that a fix shows as an XPASS.
 
 ``arcing`` meets every criterion on its own seed, at the margin: ranked first and
 significant, RMSE 0.293 → 0.148 mm (−49 %) against a noise floor of 0.088 mm (1.69×),
-truth 0.267 → 0.104 mm (−61.1 %). Its scenario is a C440 in poor condition, with an
+truth 0.267 → 0.104 mm (−61.1 %, over the 720 bins where the truth is on the grid; over
+the 707 the held-out pair measures, the bins of its RMSE against the measurement, it is
+0.258 → 0.103 mm, −59.99 %). Its scenario is a C440 in poor condition, with an
 installation height irregularity of 3 mm RMS (the documented profile,
 :mod:`cwa.wear.irregularity`; "high" is 4 mm) that the comparison is given as
 measured, k3 × 6e6 in the truth and five model speeds across 200 ± 3 km/h. The
