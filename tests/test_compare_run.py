@@ -250,24 +250,30 @@ def test_a_survey_worn_by_the_model_itself_is_recovered_exactly(tmp_path):
     assert any("no candidate effect" in line for line in summary_lines(result))
 
 
-def _point_mass_survey(case, mass_kg: float, c_true: float):
-    """Noise-free survey of the tiny line (survey 0–19 m) with ``mass_kg`` at 29 m of it.
+def worn_survey(case, settings: RunSettings, c_true: float, years: int = 3):
+    """Noise-free survey of the tiny line (survey 0–19 m), a new 11.5 mm wire worn by ``settings``.
 
-    Each year the wire loses ``c_true`` × the mechanical loss simulated with the mass.
+    Each year the wire loses ``c_true`` × the mechanical loss simulated with ``settings``
+    (a variant of the case's run: a mass, a pre-sag) on that year's wire.
     """
     catalogue = builtin_effects()
     x = 0.5 * np.arange(39)
     thickness = [np.full(x.size, 11.5)]
     wire = wire_type(case.catenary.wire_type)
-    heavy = dataclasses.replace(case.run_settings, added_cw_masses=((29.0, mass_kg),))
-    for _ in range(3):
+    for _ in range(years):
         loss = wire.nominal_diameter_mm - thickness[-1]
-        outcomes = simulate_wires(case, x, [(x, loss)], [heavy])[0]
+        outcomes = simulate_wires(case, x, [(x, loss)], [settings])[0]
         interval = interval_conditions(
-            x, case.passes_per_year, loss, wire, outcomes, [(heavy, 1.0)]
+            x, case.passes_per_year, loss, wire, outcomes, [(settings, 1.0)]
         )
         thickness.append(thickness[-1] - c_true * catalogue["mechanical"].loss_mm(interval))
     return _in_place(x, thickness)
+
+
+def _point_mass_survey(case, mass_kg: float, c_true: float):
+    """:func:`worn_survey` with ``mass_kg`` at 29 m of the line (survey 9 m)."""
+    heavy = dataclasses.replace(case.run_settings, added_cw_masses=((29.0, mass_kg),))
+    return worn_survey(case, heavy, c_true)
 
 
 def test_a_hidden_point_mass_is_found_by_the_search(tmp_path):

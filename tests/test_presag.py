@@ -6,18 +6,16 @@ import dataclasses
 
 import numpy as np
 import pytest
-from test_compare_run import _in_place, tiny_case
+from test_compare_run import tiny_case, worn_survey
 
 from cwa.compare.dynamic import PRESAG_STEPS_M, PRESAGS_M, dynamic_effects
-from cwa.compare.effects import builtin_effects
-from cwa.compare.run import compare_survey, interval_conditions, simulate_wires
+from cwa.compare.run import compare_survey
 from cwa.compare.summary import summary_lines
 from cwa.errors import InputError
 from cwa.sim.assembly import build_mesh
 from cwa.sim.model import RunSettings
 from cwa.sim.run import simulate
 from cwa.sim.statics import find_shape
-from cwa.wire import wire_type
 
 
 def slack_case(tmp_path, current_a=None):
@@ -84,20 +82,9 @@ def test_every_point_of_the_search_sets_its_presag():
 
 
 def _worn_with(case, presag_m: float, c_true: float, years: int = 3):
-    """Each year the wire loses c × the mechanical loss simulated with ``presag_m``."""
-    catalogue = builtin_effects()
-    x = 0.5 * np.arange(39)
-    thickness = [np.full(x.size, 11.5)]
-    wire = wire_type(case.catenary.wire_type)
-    built = dataclasses.replace(case.run_settings, presag_m=presag_m)
-    for _ in range(years):
-        loss = wire.nominal_diameter_mm - thickness[-1]
-        outcomes = simulate_wires(case, x, [(x, loss)], [built])[0]
-        interval = interval_conditions(
-            x, case.passes_per_year, loss, wire, outcomes, [(built, 1.0)]
-        )
-        thickness.append(thickness[-1] - c_true * catalogue["mechanical"].loss_mm(interval))
-    return _in_place(x, thickness)
+    """:func:`test_compare_run.worn_survey` on a wire with ``presag_m``."""
+    variant = dataclasses.replace(case.run_settings, presag_m=presag_m)
+    return worn_survey(case, variant, c_true, years)
 
 
 def test_a_presag_of_the_grid_is_found_and_the_survey_recovered_exactly(tmp_path):

@@ -6,18 +6,16 @@ import dataclasses
 
 import numpy as np
 import pytest
-from test_compare_run import _in_place, tiny_case
+from test_compare_run import tiny_case, worn_survey
 
 from cwa.compare.dynamic import STEADY_ARM_MASSES_KG, dynamic_effects
-from cwa.compare.effects import builtin_effects
-from cwa.compare.run import compare_survey, interval_conditions, simulate_wires
+from cwa.compare.run import compare_survey
 from cwa.compare.summary import summary_lines
 from cwa.errors import InputError
 from cwa.sim.assembly import assemble, build_mesh
 from cwa.sim.model import RunSettings
 from cwa.sim.run import simulate
 from cwa.sim.statics import find_shape
-from cwa.wire import wire_type
 
 
 def test_the_run_adds_the_mass_at_every_inner_support_and_nowhere_else(tmp_path):
@@ -67,20 +65,9 @@ def test_every_point_of_the_search_adds_its_mass_at_the_arms():
 
 
 def _worn_with(case, mass_kg: float, c_true: float, years: int = 3):
-    """Each year the wire loses c × the mechanical loss simulated with ``mass_kg`` at the arms."""
-    catalogue = builtin_effects()
-    x = 0.5 * np.arange(39)
-    thickness = [np.full(x.size, 11.5)]
-    wire = wire_type(case.catenary.wire_type)
-    heavy = dataclasses.replace(case.run_settings, added_steady_arm_mass_kg=mass_kg)
-    for _ in range(years):
-        loss = wire.nominal_diameter_mm - thickness[-1]
-        outcomes = simulate_wires(case, x, [(x, loss)], [heavy])[0]
-        interval = interval_conditions(
-            x, case.passes_per_year, loss, wire, outcomes, [(heavy, 1.0)]
-        )
-        thickness.append(thickness[-1] - c_true * catalogue["mechanical"].loss_mm(interval))
-    return _in_place(x, thickness)
+    """:func:`test_compare_run.worn_survey` on a wire with ``mass_kg`` at the arms."""
+    variant = dataclasses.replace(case.run_settings, added_steady_arm_mass_kg=mass_kg)
+    return worn_survey(case, variant, c_true, years)
 
 
 def test_a_mass_of_the_grid_is_found_and_the_survey_recovered_exactly(tmp_path):

@@ -209,14 +209,26 @@ class RunningDirection:
         )
 
 
-#: Masses ``steady_arm_mass`` tries first at every steady arm [kg] [assumed: a
-#: registration arm of light alloy and its clamp weigh a few kilograms, of which about
-#: half moves with the contact wire; the presets carry none, REFERENCE.md §2 gives none].
+def _line_wide_points(position_m, values) -> tuple[tuple[float, float], ...]:
+    """Grid points (survey's first bin, value) of an effect the same along the whole line.
+
+    The searched interface's points carry a position; a line-wide effect (a mass at every
+    steady arm, a pre-sag in every span) does not use it.
+    """
+    x = np.asarray(position_m, dtype=float)
+    if x.size == 0:
+        return ()
+    return tuple((float(x[0]), float(v)) for v in values)
+
+
 def _scaled_kg(mass_kg: float, factor: float) -> float:
     """``mass_kg · factor`` [kg] to 12 digits, so that ×√2 twice lands on the doubled mass."""
     return float(f"{mass_kg * factor:.12g}")
 
 
+#: Masses ``steady_arm_mass`` tries first at every steady arm [kg] [assumed: a
+#: registration arm of light alloy and its clamp weigh a few kilograms, of which about
+#: half moves with the contact wire; the presets carry none, REFERENCE.md §2 gives none].
 STEADY_ARM_MASSES_KG = (0.5, 1.0, 2.0, 4.0, 8.0)
 #: Range the local search may reach [kg].
 STEADY_ARM_RANGE_KG = (0.25, 16.0)
@@ -283,10 +295,7 @@ class SteadyArmMass:
 
     def search_grid(self, residual_mm, position_m) -> tuple[tuple[float, float], ...]:
         """First (unused position, mass [kg]) points: every mass of :attr:`masses_kg`."""
-        x = np.asarray(position_m, dtype=float)
-        if x.size == 0:
-            return ()
-        return tuple((float(x[0]), float(m)) for m in self.masses_kg)
+        return _line_wide_points(position_m, self.masses_kg)
 
     def refine_grid(self, point, bin_m: float) -> tuple[tuple[float, float], ...]:
         """The mass × and ÷ √2, inside :attr:`mass_range_kg`."""
@@ -377,10 +386,7 @@ class Presag:
 
     def search_grid(self, residual_mm, position_m) -> tuple[tuple[float, float], ...]:
         """First (unused position, pre-sag [m]) points: every pre-sag of :attr:`presags_m`."""
-        x = np.asarray(position_m, dtype=float)
-        if x.size == 0:
-            return ()
-        return tuple((float(x[0]), float(v)) for v in self.presags_m)
+        return _line_wide_points(position_m, self.presags_m)
 
     def refine_grid(self, point, bin_m: float) -> tuple[tuple[float, float], ...]:
         """The pre-sag ± each step of :attr:`steps_m`, inside :attr:`presag_range_m`."""
