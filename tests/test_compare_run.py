@@ -321,6 +321,43 @@ def test_summary_names_the_closest_candidate_when_none_is_significant(comparison
     assert any(line.startswith(expected) for line in lines)
     (closest,) = [line for line in lines if "closest:" in line]
     assert best.effect in closest and "0.0300 mm" in closest
+    # failures are called unexplained only when there are some
+    assert comparison.failures
+    assert any("the failures below stay unexplained" in line for line in lines)
+    explained = summary_lines(dataclasses.replace(quiet, failures=[]))
+    assert not any("unexplained" in line for line in explained)
+    assert any("no stretch of the residual stands out" in line for line in explained)
+
+
+def test_summary_of_a_significant_candidate_says_why_what_and_how_to_add_it(comparison):
+    from cwa.commands.compare import parse_effects
+
+    best = comparison.candidates[0]
+    strong = dataclasses.replace(
+        best,
+        verdict=dataclasses.replace(
+            best.verdict,
+            delta_rmse_mm=0.05,
+            two_se_mm=0.02,
+            delta_criterion=-40.0,
+            significant=True,
+        ),
+    )
+    lines = summary_lines(dataclasses.replace(comparison, candidates=[strong]))
+    (head,) = [line for line in lines if line.startswith("best candidate:")]
+    assert f"adding {best.effect}" in head
+    assert "down 0.0500 mm, more than two bootstrap SE of 0.0200 mm" in head
+    assert "BIC -40" in head
+    effect = comparison.effects[best.effect]
+    assert f"  what it stands for: {effect.physics}" in lines
+    assert f"  without it the model assumes: {effect.without}" in lines
+    prefix = "  add it: rerun cwa compare with --effects "
+    (hint,) = [line for line in lines if line.startswith(prefix)]
+    # the hint reruns the comparison's own ladder with the candidate as one more rung
+    baseline, additions = parse_effects(hint.removeprefix(prefix))
+    assert baseline == list(comparison.ladder[0].effects)
+    assert additions == [r.added for r in comparison.ladder[1:]] + [best.effect]
+    assert not any("also significant" in line for line in lines)
 
 
 def test_an_effect_absent_from_the_calibration_intervals_is_not_fitted(comparison, tmp_path):

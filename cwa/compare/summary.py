@@ -77,6 +77,44 @@ def _simulated_words(simulated: Mapping[str, Mapping[str, float]]) -> str:
     return "; simulated " + ", ".join(parts) if parts else ""
 
 
+def effects_option(comparison: Comparison, *added: str) -> str:
+    """The ``--effects`` value of the comparison's final model with ``added`` on top.
+
+    The baseline's effects comma-separated, each ladder step and each of ``added`` as
+    ``+name``, so that the printed hint reruns the same ladder one rung higher.
+    """
+    steps = [rung.added for rung in comparison.ladder[1:]] + list(added)
+    return ",".join([*comparison.ladder[0].effects, *(f"+{name}" for name in steps)])
+
+
+def _best_candidate_lines(comparison: Comparison, helpful) -> list[str]:
+    """The best significant candidate: why it counts, what it stands for, how to add it."""
+    best = helpful[0]
+    effect = comparison.effects[best.effect]
+    verdict = best.verdict
+    floor = comparison.noise.pair_mm[-1]
+    lines = [
+        f"best candidate: adding {best.effect}{_searched_words(comparison, best.effect)} "
+        f"lowers the held-out RMSE from {comparison.final.result.scores.rmse_mm:.4f} to "
+        f"{best.rmse_mm:.4f} mm (noise floor {floor:.4f} mm; significant: down "
+        f"{verdict.delta_rmse_mm:.4f} mm, more than two bootstrap SE of "
+        f"{verdict.two_se_mm:.4f} mm, and {verdict.criterion.upper()} "
+        f"{verdict.delta_criterion:+.0f})",
+        f"  what it stands for: {effect.physics}",
+        f"  its signature: {effect.signature}",
+        f"  without it the model assumes: {effect.without}",
+        f"  add it: rerun cwa compare with --effects {effects_option(comparison, best.effect)}",
+    ]
+    if len(helpful) > 1:
+        # a second effect can mimic part of the first's signature; the ladder decides
+        others = ", ".join(f"{c.effect} ({c.rmse_mm:.4f} mm)" for c in helpful[1:])
+        lines.append(
+            f"  also significant alone: {others}; add the best first and rerun, "
+            "the next rung says whether another still helps"
+        )
+    return lines
+
+
 def summary_lines(comparison: Comparison) -> list[str]:
     """The comparison in plain words, one finding a line."""
     base = comparison.ladder[0]
@@ -90,21 +128,18 @@ def summary_lines(comparison: Comparison) -> list[str]:
 
     helpful = [c for c in comparison.candidates if c.verdict.significant]
     if helpful:
-        best = helpful[0]
-        effect = comparison.effects[best.effect]
-        where = _searched_words(comparison, best.effect)
-        lines.append(
-            f"best candidate: adding {best.effect}{where} lowers the held-out RMSE from "
-            f"{comparison.final.result.scores.rmse_mm:.4f} to {best.rmse_mm:.4f} mm "
-            f"(noise floor {floor:.4f} mm): {effect.signature}"
-        )
+        lines += _best_candidate_lines(comparison, helpful)
     else:
         # after a ladder, "no candidate" would read as if the added effects had not helped
         which = "no further candidate" if len(comparison.ladder) > 1 else "no candidate"
-        lines.append(
-            f"{which} effect lowers the held-out error significantly; the failures below stay "
-            "unexplained (a new effect is yours to write: --effect-file)"
-        )
+        if comparison.failures:
+            rest = (
+                "the failures below stay unexplained (a new effect is yours to write: "
+                "--effect-file)"
+            )
+        else:
+            rest = "and no stretch of the residual stands out from the noise floor"
+        lines.append(f"{which} effect lowers the held-out error significantly; {rest}")
         closest = comparison.candidates[0] if comparison.candidates else None
         if closest is not None and closest.verdict.delta_rmse_mm > 0:
             # worth a look even so: a local effect moves the RMSE of the whole line little
