@@ -530,3 +530,21 @@ def test_the_chained_forecast_finds_where_a_migrating_pattern_put_each_campaign(
     )
     found = np.cumsum([check[y] for y in years[1:]])
     np.testing.assert_allclose(found, [0.2, 0.4, 0.6], atol=0.02)
+
+
+def test_the_evidence_figure_draws_a_signature_only_where_the_residual_is_measured(comparison):
+    from cwa.report.compare_figures import candidate_evidence
+
+    gaps = comparison.residual_mm.copy()
+    gaps[:5] = np.nan  # bins the held-out pair did not measure
+    fig = candidate_evidence(dataclasses.replace(comparison, residual_mm=gaps))
+    try:
+        for ax in fig.axes[: len(comparison.candidates[:3])]:
+            residual, signature = ax.get_lines()
+            assert np.array_equal(
+                np.isfinite(signature.get_ydata()), np.isfinite(residual.get_ydata())
+            )
+    finally:
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)

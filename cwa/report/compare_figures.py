@@ -97,10 +97,14 @@ def candidate_evidence(comparison: Comparison, n_candidates: int = 3) -> plt.Fig
         squeeze=False,
     )
     base = comparison.final.result.predicted_mm[-1]
+    # the model predicts on grid bins the held-out pair did not measure (the campaigns'
+    # offsets widen the grid); there the signature has no residual to be read against
+    measured = np.isfinite(comparison.residual_mm)
     for ax, c in zip(axes[:, 0], shown, strict=False):
         ax.plot(x, comparison.residual_mm, color="0.6", lw=0.7, label="residual")
         colour = "#27ae60" if c.verdict.significant else "#2471a3"
-        ax.plot(x, c.result.predicted_mm[-1] - base, color=colour, lw=0.9, label=f"+ {c.effect}")
+        added = np.where(measured, c.result.predicted_mm[-1] - base, np.nan)
+        ax.plot(x, added, color=colour, lw=0.9, label=f"+ {c.effect}")
         verdict = "significant" if c.verdict.significant else "not significant"
         ax.set_title(
             f"{c.effect}: held-out RMSE {c.rmse_mm:.4f} mm ({verdict})", fontsize=8, loc="left"
