@@ -209,6 +209,18 @@ class RunningDirection:
         )
 
 
+def _line_wide_parameters(
+    name: str, parameter: str, unit: str, first: tuple[float, ...], bounds: tuple[float, float]
+) -> tuple[EffectParameter, EffectParameter]:
+    """The share and the one searched parameter of a line-wide searched effect."""
+    low, high = bounds
+    tried = ", ".join(f"{v:g}" for v in first)
+    return (
+        _share(name),
+        EffectParameter(parameter, unit, True, f"searched from {tried} {unit} in {low:g}–{high:g}"),
+    )
+
+
 def _line_wide_points(position_m, values) -> tuple[tuple[float, float], ...]:
     """Grid points (survey's first bin, value) of an effect the same along the whole line.
 
@@ -281,17 +293,7 @@ class SteadyArmMass:
 
     @property
     def parameters(self) -> tuple[EffectParameter, ...]:
-        low, high = self.mass_range_kg
-        return (
-            _share(self.name),
-            EffectParameter(
-                "mass_kg",
-                "kg",
-                True,
-                f"searched from {', '.join(f'{m:g}' for m in self.masses_kg)} kg in "
-                f"{low:g}–{high:g}",
-            ),
-        )
+        return _line_wide_parameters(self.name, "mass_kg", "kg", self.masses_kg, self.mass_range_kg)
 
     def search_grid(self, residual_mm, position_m) -> tuple[tuple[float, float], ...]:
         """First (unused position, mass [kg]) points: every mass of :attr:`masses_kg`."""
@@ -372,16 +374,8 @@ class Presag:
 
     @property
     def parameters(self) -> tuple[EffectParameter, ...]:
-        low, high = self.presag_range_m
-        return (
-            _share(self.name),
-            EffectParameter(
-                "presag_m",
-                "m",
-                True,
-                f"searched from {', '.join(f'{v:g}' for v in self.presags_m)} m in "
-                f"{low:g}–{high:g}",
-            ),
+        return _line_wide_parameters(
+            self.name, "presag_m", "m", self.presags_m, self.presag_range_m
         )
 
     def search_grid(self, residual_mm, position_m) -> tuple[tuple[float, float], ...]:
