@@ -8,48 +8,52 @@ adding it (% cut) and the floor, the RMSE against the noise-free truth before �
 and the three criteria of issue 5. Then every candidate's ΔRMSE, two bootstrap SE and
 ΔBIC, and the wall time.
 
-Measured on 2026-12-15 (2 workers, 819 s in all since ``presag`` joined the catalogue,
-a candidate in every trial; 580 s before, with the same figures for the others), with
-part 3 of the noise floor on one-sided steps (:mod:`cwa.compare.scores`), held-out RMSE
-before → after adding the hidden effect, noise floor of the held-out pair, RMSE against
-the truth:
+Measured on 2026-12-15 (2 workers, 715 s in all; 819 s in an earlier run beside other
+work), with part 3 of the noise floor on one-sided steps (:mod:`cwa.compare.scores`),
+held-out RMSE before → after adding the hidden effect, noise floor of the held-out pair,
+RMSE against the truth over the same bins (those the held-out pair measures; until
+2026-12-15 over every bin where the truth is on the grid, which moved the figures below
+by a few thousandths of a mm except where noted):
 
 * ``presag`` (the contact wire hung level where the EN 50318 line says 0.055 m, 300 km/h,
   800 passes a month) 4.3×, rank 1, significant: 0.183 → 0.095 mm (−48 %), floor 0.053
-  (1.79×), measurement error 0.080; truth 0.171 → 0.035 (−79 %); the search keeps 0 m.
+  (1.79×), measurement error 0.080; truth 0.167 → 0.035 (−79 %); the search keeps 0 m.
   All criteria met. As a candidate elsewhere it is significant only on the
   second-pantograph survey, ranked third there. On seeds 531–534 every criterion is
-  met too (shares 3.6–4.1×, cuts 54–56 %, truth cuts 81–83 %); twice the design
-  (0.11 m) is found (0.11 m kept, first, significant, cut 42 %) with a truth cut of
-  16 % and a share of 2.7×: its campaigns sit 0.15–0.24 m off the wire (training pairs'
-  measurement error 0.133 mm), and 13 end bins the held-out pair does not measure carry
-  much of the truth error (37 % cut without them).
+  met too (shares 3.6–4.1×, cuts 54–56 %, truth cuts 81–83 % over the truth's bins);
+  twice the design (0.11 m) is found (0.11 m kept, first, significant, cut 42 %) with a
+  truth cut of 37 % and a share of 2.7×: its campaigns sit 0.15–0.24 m off the wire
+  (training pairs' measurement error 0.133 mm); with the 13 end bins the held-out pair
+  does not measure counted, the truth cut was 16 %.
 
 * ``joule`` 3.4× floor, rank 1, significant: 0.154 → 0.054 mm (−65 %), floor 0.051;
-  truth 0.147 → 0.023 mm (−85 %). All criteria met.
+  truth 0.148 → 0.023 mm (−85 %). All criteria met.
 * ``running_direction`` 3.7×, rank 1, significant: 0.265 → 0.085 (−68 %), floor 0.075;
   truth 0.256 → 0.072 (−72 %). All criteria met.
-* ``arcing`` (C440 with a 3 mm RMS height irregularity, k3 × 6e6, five model speeds)
-  3.2×, rank 1, significant: 0.293 → 0.148 (−49 %), floor 0.088 (1.69×), measurement
-  error 0.102; truth 0.267 → 0.104 (−61.1 %; −59.99 % over the 707 bins the held-out
-  pair measures instead of the truth's 720). All criteria met, at the margin.
+* ``arcing`` (C440 with a 3 mm RMS height irregularity, k3 × 6e6, nine model speeds)
+  3.2×, rank 1, significant: 0.293 → 0.144 (−51 %), floor 0.088 (1.64×), measurement
+  error 0.102; truth 0.258 → 0.098 (−62.0 %). All criteria met. With five model speeds
+  it was 0.148 (−49 %) and truth 0.258 → 0.103 (−59.99 %; −61.1 % over the truth's 720
+  bins).
 * ``second_pantograph`` 3.6×, rank 1, significant: 0.418 → 0.360 (−14 %), floor 0.105
-  but a measurement error of 0.420 mm; truth 0.314 → 0.271 (−14 %).
+  but a measurement error of 0.420 mm; truth 0.316 → 0.273 (−14 %).
 * ``speed_spread`` 4.1×, rank 1, significant: 0.178 → 0.143 (−19 %), floor 0.068,
-  measurement error 0.130; truth 0.193 → 0.149 (−23 %).
+  measurement error 0.130; truth 0.193 → 0.148 (−23 %).
 * ``steady_arm_mass`` (6 kg at every arm, EN 50318 line at 300 km/h, 800 passes a
   month) 3.4×, rank 1, significant: 0.209 → 0.089 (−58 %), floor 0.070; truth 0.205 →
-  0.059 (−71 %); the search keeps 5.66 kg. All criteria met.
+  0.058 (−72 %); the search keeps 5.66 kg. All criteria met.
 * ``concentrated_mass`` (15 kg at the support at 60 m, same line, 600 passes a month)
   2.7×, below the premise of 3×; rank 1, significant: 0.187 → 0.077 (−59 %), floor
-  0.070; truth 0.178 → 0.062 (−65 %); the search keeps 60.0 m and 10 kg.
+  0.070; truth 0.182 → 0.061 (−66 %); the search keeps 60.0 m and 10 kg.
 * removal (13 kg): 2 failures, the nearest 1.9 m from the mass, the largest 1.9 m
   downstream of it; no candidate significant. With ``concentrated_mass`` a candidate
   the search keeps 313.25 m and 14.1 kg (truth 313.6 m, 13 kg), ranked first, not
   significant (ΔRMSE 0.032 against 2 SE 0.043 mm, ΔBIC −1108).
-* ``--only arcing --seeds 501,520,521,522,523,524`` (209 s): ranked first on all six,
-  significant on four, every criterion met on two (501, 521); cuts 31–57 %, truth cuts
-  42–61 %, shares 2.6–3.2× the floor.
+* ``--only arcing --seeds 501,520,521,522,523,524`` (266 s, nine model speeds): ranked
+  first and significant on all six; every criterion met on 501, 521 and 522, the three
+  whose share is at least 3× the floor; the others (shares 2.6–2.97×) have cuts of
+  33–55 % and truth cuts of 43–57 %. With five model speeds (209 s): significant on four,
+  every criterion met on two (501, 521); cuts 31–57 %, truth cuts 42–61 %.
 * Before the one-sided steps (floor on a central gradient; k3 × 5e6, steady arm at 600
   passes, a 10 kg removal mass): arcing 3.3×, −48 %, floor 0.066 (1.99×), truth −60.4 %;
   joule 3.5×; running_direction 4.0×; steady_arm_mass 3.4×, −62 %, truth −77 %;

@@ -14,7 +14,8 @@ every other effect of the catalogue a candidate. It reports:
   over all pairs (against the share) and of the held-out pair (against the RMSE);
 * the hidden effect's **rank** among the candidates and whether it is significant,
   every candidate reported significant, and the held-out RMSE before and after adding
-  it, against the measurement and against the noise-free truth.
+  it, against the measurement and against the noise-free truth (over the same bins,
+  those the held-out pair measures).
 
 The criteria of issue 5 (:class:`TrialResult`): ranked first and significant; adding
 it cuts the held-out RMSE by at least 40 % to within 2× the noise floor; against the
@@ -132,7 +133,8 @@ class TrialResult:
         Held-out RMSE against the measurement of the base model and with the hidden
         effect added [mm] (``after`` NaN if not tried).
     truth_before_mm, truth_after_mm : float
-        The same against the noise-free truth [mm].
+        The same against the noise-free truth [mm], over the same bins (those the
+        held-out pair measures).
     measurement_error_mm : float
         RMS of the held-out pair's (measured − noise-free) loss [mm]: what the floor
         estimates.
@@ -286,7 +288,11 @@ def run_trial(
         max_workers=workers,
     )
     base = comparison.final.result
+    # the held-out RMSE against the truth is taken over the bins of the one against the
+    # measurement: those the held-out pair measures (the grid's ends and the dropouts
+    # carry a prediction but no measurement to have calibrated or judged it on)
     true_last = truth_on_series(made, series)[-1]
+    true_last = np.where(np.isfinite(comparison.measured_mm[-1]), true_last, np.nan)
     names = [c.effect for c in comparison.candidates]
     rank = names.index(trial.hidden) + 1 if trial.hidden in names else None
     after = truth_after = float("nan")
@@ -320,10 +326,14 @@ def catalogue_without(*names: str) -> tuple[str, ...]:
 #: The arcing trial's line: a C440 in poor condition, with an installation height
 #: irregularity of this RMS [mm] (the documented profile, cwa.wear.irregularity; "high"
 #: is 4 mm), which the comparison is given as measured; the truth's factor on k3 [-];
-#: the base model's speeds across 200 ± 3 km/h (``--speed-count``).
+#: the base model's speeds across 200 ± 3 km/h (``--speed-count``). Contact loss is so
+#: sensitive to speed that the three speeds the truth draws inside the spread leave a
+#: pattern of arcs of their own; the model's best guess is the mean over the whole
+#: spread, which nine evenly spaced speeds approximate better than five (truth cuts
+#: 1.5–4.6 points higher on seeds 501 and 520–524, every one significant).
 ARCING_IRREGULARITY_RMS_MM = 3.0
 ARCING_K3_FACTOR = 6.0e6
-ARCING_SPEED_COUNT = 5
+ARCING_SPEED_COUNT = 9
 
 
 #: Removal trial: a mass hidden at this survey position [m] (between two droppers) [kg].
@@ -371,7 +381,7 @@ def standard_trials() -> list[Trial]:
       k3 the arc term is ≈ 1e-7 of the others, REFERENCE.md §3); the arcs that wear are
       those where the whole pantograph leaves the wire (a strip flying alone hands its
       current to the other, :class:`cwa.wear.terms.ArcingWear`). Three campaigns; the
-      base model runs five speeds (``--speed-count 5``), since contact loss is
+      base model runs nine speeds (``--speed-count 9``), since contact loss is
       sensitive to speed;
     * ``joule``: C440 at 200 ± 3 km/h, 4000 A (1000 A per strip contact, the top of
       the fitted range), 6000 passes a month: the heating is largest where the force

@@ -17,14 +17,15 @@ The issue asks for arcing, joule, running_direction and two dynamic effects of o
 choice: ``steady_arm_mass`` and ``presag``. All five meet every criterion. ``presag``
 (the contact wire hung level where the line says 0.055 m of pre-sag, EN 50318 line,
 800 passes a month, ≈ 0.24 mm a year) has a share of 4.3× the floor, RMSE 0.183 →
-0.095 mm (−48 %) against a floor of 0.053 mm, truth 0.171 → 0.035 mm (−79 %), the search
+0.095 mm (−48 %) against a floor of 0.053 mm, truth 0.167 → 0.035 mm (−79 %), the search
 keeping 0 m; on seeds 531–534 it meets every criterion too (shares 3.6–4.1×, cuts
-54–56 %, truth cuts 81–83 %). A pre-sag of twice the design (0.11 m) is found as well
-(0.11 m kept, ranked first and significant, cut 42 %) but its truth cut is 16 % and its
-share 2.7× the floor: the pattern migrates faster there (campaigns 0.15–0.24 m off the
-wire, measurement error 0.133 mm in both training pairs, which the fit learns), and 13
-bins at the survey's ends that the held-out pair does not measure, where the model's
-wear offsets are bridged, carry much of the truth error (37 % cut without them).
+54–56 %, truth cuts 81–83 %, measured with the truth's bins). A pre-sag of twice the
+design (0.11 m) is found as well (0.11 m kept, ranked first and significant, cut 42 %)
+but its truth cut is 37 % and its share 2.7× the floor: the pattern migrates faster
+there (campaigns 0.15–0.24 m off the wire, measurement error 0.133 mm in both training
+pairs, which the fit learns); counted over the truth's bins, with the 13 at the
+survey's ends that the held-out pair does not measure and where the model's wear
+offsets are bridged, it was 16 %.
 
 ``concentrated_mass``, the second dynamic effect before ``presag``, is kept: ranked
 first and significant, it meets both cuts but misses the premise, with a share of 2.7×
@@ -39,14 +40,14 @@ more traffic raises its floor with its share (:func:`cwa.trials.standard_trials`
 as trials too. They miss the cuts; they are strict xfails with the measured figures,
 so that a fix shows as an XPASS.
 
-``arcing`` meets every criterion on its own seed, at the margin: ranked first and
-significant, RMSE 0.293 → 0.148 mm (−49 %) against a noise floor of 0.088 mm (1.69×),
-truth 0.267 → 0.104 mm (−61.1 %, over the 720 bins where the truth is on the grid; over
-the 707 the held-out pair measures, the bins of its RMSE against the measurement, it is
-0.258 → 0.103 mm, −59.99 %). Its scenario is a C440 in poor condition, with an
+``arcing`` meets every criterion on its own seed: ranked first and significant, RMSE
+0.293 → 0.144 mm (−51 %) against a noise floor of 0.088 mm (1.64×), truth 0.258 →
+0.098 mm (−62.0 %). Like every truth RMSE here it is taken over the bins of the RMSE
+against the measurement, those the held-out pair measures (707 of the 720 where the
+truth is on the grid). Its scenario is a C440 in poor condition, with an
 installation height irregularity of 3 mm RMS (the documented profile,
 :mod:`cwa.wear.irregularity`; "high" is 4 mm) that the comparison is given as
-measured, k3 × 6e6 in the truth and five model speeds across 200 ± 3 km/h. The
+measured, k3 × 6e6 in the truth and nine model speeds across 200 ± 3 km/h. The
 irregularity is what spreads the arcs: on a straight wire the whole pantograph leaves
 the wire in at most 0.8 % of the C440 bins in one pass (180–250 km/h, static force
 40–90 N, a worn texture of up to 0.4 mm RMS; 1.4 % for a trailing pantograph at
@@ -57,11 +58,21 @@ five pits 6–7 m after the supports, which lost 1.4–3.2 mm a year and were na
 than a bin: the measured loss was up to 1.6 mm off the truth there. The cut was 27 %
 (truth 31 %), never significant, and 45 % (54 %) even with the truth's own wire and
 traffic given to the model. Evaluating the wear terms on 0.1 m sub-bins did not help
-(27 %) and was not kept. The margin is thin, and other seeds show it (``--only arcing
---seeds 501,520,...,524``, 209 s): ranked first on all six, significant on four, every
-criterion met on two (501, 521), cuts 31–57 %, truth cuts 42–61 % (the 60 % is the
-criterion that misses most) and shares 2.6–3.2× the floor (the same picture with
-k3 × 5e6 and the floor's central gradient: two of six, truth 40–60 %).
+(27 %) and was not kept.
+
+What limits the arcing truth cut is the truth's own speeds: contact loss is so sensitive
+to speed that the three speeds the truth draws inside 200 ± 3 km/h leave a pattern of
+arcs of their own, which no model without those speeds can know. On seed 524 the
+correlation of the model's arc loss with the truth's is 0.90 with five model speeds,
+0.91 with seven and 0.95 with the truth's three speeds, uplift and current given
+(truth cut 54 %, 57 % and 68 %); the uplift and current alone change nothing. Nine
+evenly spaced speeds approximate the spread's mean best and raise the truth cut by
+1.5–4.6 points on every seed tried, so the trial's model runs nine. Over seeds 501 and
+520–524 (``--only arcing --seeds 501,520,...,524``, 266 s) the effect is ranked first and
+significant on all six; every criterion is met on 501, 521 and 522, exactly the seeds
+where the issue's premise holds (a share of at least 3× the floor); the other three have
+shares of 2.6–2.97× and truth cuts of 43–57 %. With five speeds it was significant on
+four, and every criterion was met on two.
 
 * ``second_pantograph`` and ``speed_spread`` are ranked first and significant, but the
   heavy traffic that gives them a share of 3× the floor (they change each pass's wear
