@@ -548,3 +548,58 @@ def test_the_evidence_figure_draws_a_signature_only_where_the_residual_is_measur
         import matplotlib.pyplot as plt
 
         plt.close(fig)
+
+
+def _fold(share: float, chance: float, p_value: float, periodic_rms_mm: float):
+    from cwa.compare.periodicity import Periodicity
+
+    return Periodicity(
+        period_m=20.0,
+        explained_share=share,
+        chance_share=chance,
+        p_value=p_value,
+        periodic_rms_mm=periodic_rms_mm,
+        n_periods=5.0,
+        n_bins=200,
+        phase_m=np.arange(40) * 0.5,
+        profile_mm=np.zeros(40),
+    )
+
+
+def test_the_summary_says_whether_the_residual_repeats_span_after_span(comparison):
+    from cwa.compare.periodicity import SpanPeriodicity
+
+    floor = comparison.noise.pair_mm[-1]
+
+    def lines_with(span, two=None, alternation=float("nan")):
+        folded = SpanPeriodicity(span, two, alternation)
+        return summary_lines(dataclasses.replace(comparison, periodicity=folded))
+
+    big = lines_with(_fold(0.6, 0.1, 1e-40, 2.0 * floor))
+    assert any("repeats span after span" in ln and "acts alike in every span" in ln for ln in big)
+    small = lines_with(_fold(0.6, 0.1, 1e-40, 0.5 * floor))
+    assert any("within the measurement error" in ln for ln in small)
+    # a share barely above chance is no repetition, however small its p-value
+    faint = lines_with(_fold(0.15, 0.1, 1e-6, 2.0 * floor))
+    assert any(ln.startswith("the residual does not repeat with the span") for ln in faint)
+    alternating = lines_with(
+        _fold(0.6, 0.1, 1e-40, 2.0 * floor), _fold(0.9, 0.2, 1e-60, 3.0 * floor), 1e-20
+    )
+    assert any("alternates from span to span" in ln for ln in alternating)
+    assert not any("alternates" in ln for ln in big)
+    recorded = diagnosis_dict(
+        dataclasses.replace(
+            comparison, periodicity=SpanPeriodicity(_fold(0.6, 0.1, 1e-40, 1.0), None, float("nan"))
+        )
+    )["residual_periodicity"]
+    assert recorded["span"]["repeats"] and recorded["span"]["explained_share"] == 0.6
+    assert recorded["two_spans"] is None and recorded["alternation_p_value"] is None
+
+
+def test_a_residual_shorter_than_two_spans_is_not_folded_and_says_why(comparison):
+    # the tiny survey covers 19.5 m of the line's 20 m spans: no phase has two bins
+    assert comparison.periodicity is None
+    (note,) = [n for n in comparison.warnings if "not folded on the span" in n]
+    assert "at least 2 periods" in note
+    assert diagnosis_dict(comparison)["residual_periodicity"] is None
+    assert not any("repeat" in line for line in summary_lines(comparison))

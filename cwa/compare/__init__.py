@@ -54,6 +54,12 @@ from cwa.compare.locations import (
     structure_positions,
     survey_location_classes,
 )
+from cwa.compare.periodicity import (
+    Periodicity,
+    SpanPeriodicity,
+    residual_periodicity,
+    span_periodicity,
+)
 from cwa.compare.residuals import (
     ClassStatistics,
     Correlation,
@@ -98,8 +104,10 @@ __all__ = [
     "LossScores",
     "NoiseFloor",
     "OverlapScores",
+    "Periodicity",
     "PairNoise",
     "ResidualSegment",
+    "SpanPeriodicity",
     "ResidualSpectrum",
     "SimulatedPass",
     "StructurePositions",
@@ -122,11 +130,13 @@ __all__ = [
     "rank_candidates",
     "residual_by_class",
     "residual_correlations",
+    "residual_periodicity",
     "residual_segments",
     "residual_spectrum",
     "select_effects",
     "signature_matrix",
     "spatial_cv_rmse",
+    "span_periodicity",
     "standard_quantities",
     "structure_positions",
     "survey_location_classes",

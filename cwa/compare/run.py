@@ -71,6 +71,7 @@ from cwa.compare.locations import (
     structure_positions,
     survey_location_classes,
 )
+from cwa.compare.periodicity import SpanPeriodicity, span_periodicity
 from cwa.compare.residuals import (
     ClassStatistics,
     Correlation,
@@ -268,6 +269,10 @@ class Comparison:
         The noise floor with those offsets as further misalignments: an upper estimate
         where the worn pattern moves (the model's forecast may be biased too); ``noise``
         stays the survey's own estimate and is what the scores use.
+    periodicity : SpanPeriodicity or None
+        The residual folded on the span and two spans
+        (:func:`cwa.compare.periodicity.span_periodicity`); None when it covers fewer
+        than two spans.
     """
 
     position_m: np.ndarray
@@ -291,6 +296,7 @@ class Comparison:
     searched: dict[str, dict] = dataclasses.field(default_factory=dict)
     alignment_check_m: dict[int, float] = dataclasses.field(default_factory=dict)
     noise_with_alignment_check: NoiseFloor | None = None
+    periodicity: SpanPeriodicity | None = None
 
     @property
     def final(self) -> LadderRung:
@@ -689,6 +695,13 @@ def compare_survey(
     except InputError as exc:
         spectrum = None
         notes.append(f"no residual spectrum: {exc}")
+    try:
+        periodicity = span_periodicity(
+            residual, position, structure.span_m, float(structure.support_m[0]), dx
+        )
+    except InputError as exc:
+        periodicity = None
+        notes.append(f"the residual is not folded on the span: {exc}")
     quantities = standard_quantities(
         position,
         simulated["mean_force_n"],
@@ -734,6 +747,7 @@ def compare_survey(
         searched=searched,
         alignment_check_m=alignment_check,
         noise_with_alignment_check=noise_checked,
+        periodicity=periodicity,
     )
 
 

@@ -14,6 +14,7 @@ import math
 from collections.abc import Mapping
 
 from cwa.compare.calibration import LadderRung
+from cwa.compare.periodicity import REPEAT_P_VALUE
 from cwa.compare.run import Comparison
 
 
@@ -115,6 +116,48 @@ def _best_candidate_lines(comparison: Comparison, helpful) -> list[str]:
     return lines
 
 
+def _periodicity_lines(comparison: Comparison) -> list[str]:
+    """Whether the residual repeats span after span, and what that says of the miss."""
+    folded = comparison.periodicity
+    if folded is None:
+        return []
+    span = folded.span
+    # scipy's F distribution underflows to 0 far out in the tail
+    p_words = f"p = {span.p_value:.1g}" if span.p_value > 0 else "p < 1e-300"
+    figures = (
+        f"folded on the {span.period_m:g} m span, its mean per position explains "
+        f"{100 * span.explained_share:.0f} % of its variance against "
+        f"{100 * span.chance_share:.0f} % for noise alone, {p_words}"
+    )
+    if not span.repeats:
+        return [
+            f"the residual does not repeat with the span ({figures}): what the model "
+            "misses is local or irregular rather than the same in every span"
+        ]
+    floor = comparison.noise.pair_mm[-1]
+    size = f"its periodic part {span.periodic_rms_mm:.4f} mm RMS, noise floor {floor:.4f} mm"
+    if span.periodic_rms_mm < floor:
+        lines = [
+            f"the residual repeats span after span ({figures}), but {size}: within the "
+            "measurement error, which repeats with the span too where a campaign is "
+            "misplaced (its error follows the worn profile's slopes)"
+        ]
+    else:
+        lines = [
+            f"the residual repeats span after span ({figures}; {size}): what the model "
+            "misses acts alike in every span, as a dynamic effect does (steady arms, "
+            "pre-sag, traffic), not at one place"
+        ]
+    two = folded.two_spans
+    if two is not None and folded.alternation_p_value < REPEAT_P_VALUE:
+        lines.append(
+            f"  and it alternates from span to span: folded on two spans it explains "
+            f"{100 * two.explained_share:.0f} % (p = {folded.alternation_p_value:.1g} for "
+            "the share beyond the span's)"
+        )
+    return lines
+
+
 def summary_lines(comparison: Comparison) -> list[str]:
     """The comparison in plain words, one finding a line."""
     base = comparison.ladder[0]
@@ -149,6 +192,7 @@ def summary_lines(comparison: Comparison) -> list[str]:
                 f"{comparison.final.result.scores.rmse_mm:.4f} to {closest.rmse_mm:.4f} mm, "
                 f"less than two bootstrap SE ({closest.verdict.two_se_mm:.4f} mm)"
             )
+    lines += _periodicity_lines(comparison)
     lines.append(f"{len(comparison.failures)} stretch(es) where the residual is significant")
     for seg in comparison.failures[:5]:
         lines.append(
@@ -257,5 +301,34 @@ def diagnosis_dict(comparison: Comparison) -> dict:
             name: {"r": _number(c.r), "n_bins": c.n_bins}
             for name, c in comparison.correlations.items()
         },
+        "residual_periodicity": _periodicity_dict(comparison),
         "warnings": list(comparison.warnings),
+    }
+
+
+def _fold_dict(fold) -> dict | None:
+    if fold is None:
+        return None
+    return {
+        "period_m": float(fold.period_m),
+        "explained_share": _number(fold.explained_share),
+        "chance_share": float(fold.chance_share),
+        "omega2": _number(fold.omega2),
+        "p_value": _number(fold.p_value),
+        "periodic_rms_mm": _number(fold.periodic_rms_mm),
+        "repeats": fold.repeats,
+        "n_periods": float(fold.n_periods),
+        "profile_mm": [_number(v) for v in fold.profile_mm],
+    }
+
+
+def _periodicity_dict(comparison: Comparison) -> dict | None:
+    """The residual folded on the span and two spans (phase 0 at a support)."""
+    folded = comparison.periodicity
+    if folded is None:
+        return None
+    return {
+        "span": _fold_dict(folded.span),
+        "two_spans": _fold_dict(folded.two_spans),
+        "alternation_p_value": _number(folded.alternation_p_value),
     }
