@@ -570,15 +570,22 @@ def test_the_summary_says_whether_the_residual_repeats_span_after_span(compariso
     from cwa.compare.periodicity import SpanPeriodicity
 
     floor = comparison.noise.pair_mm[-1]
+    steady = dataclasses.replace(comparison, alignment_check_m={2021: 0.02})
 
-    def lines_with(span, two=None, alternation=float("nan")):
+    def lines_with(span, two=None, alternation=float("nan"), base=steady):
         folded = SpanPeriodicity(span, two, alternation)
-        return summary_lines(dataclasses.replace(comparison, periodicity=folded))
+        return summary_lines(dataclasses.replace(base, periodicity=folded))
 
     big = lines_with(_fold(0.6, 0.1, 1e-40, 2.0 * floor))
-    assert any("repeats span after span" in ln and "acts alike in every span" in ln for ln in big)
+    (line,) = [ln for ln in big if "repeats span after span" in ln]
+    assert "alike in every span" in line and "misplaced" not in line
+    # with a campaign the alignment check puts 0.15 m off, the line says so
+    moved = dataclasses.replace(comparison, alignment_check_m={2021: 0.15})
+    assert any(
+        "misplaced" in ln for ln in lines_with(_fold(0.6, 0.1, 1e-40, 2.0 * floor), base=moved)
+    )
     small = lines_with(_fold(0.6, 0.1, 1e-40, 0.5 * floor))
-    assert any("within the measurement error" in ln for ln in small)
+    assert any("but within the noise floor" in ln for ln in small)
     # a share barely above chance is no repetition, however small its p-value
     faint = lines_with(_fold(0.15, 0.1, 1e-6, 2.0 * floor))
     assert any(ln.startswith("the residual does not repeat with the span") for ln in faint)
@@ -587,9 +594,14 @@ def test_the_summary_says_whether_the_residual_repeats_span_after_span(compariso
     )
     assert any("alternates from span to span" in ln for ln in alternating)
     assert not any("alternates" in ln for ln in big)
+    every_other = lines_with(
+        _fold(0.15, 0.1, 0.5, 2.0 * floor), _fold(0.9, 0.2, 1e-60, 3.0 * floor), 1e-20
+    )
+    assert any(ln.startswith("the residual repeats every two spans") for ln in every_other)
     recorded = diagnosis_dict(
         dataclasses.replace(
-            comparison, periodicity=SpanPeriodicity(_fold(0.6, 0.1, 1e-40, 1.0), None, float("nan"))
+            comparison,
+            periodicity=SpanPeriodicity(_fold(0.6, 0.1, 1e-40, 1.0), None, float("nan")),
         )
     )["residual_periodicity"]
     assert recorded["span"]["repeats"] and recorded["span"]["explained_share"] == 0.6

@@ -106,6 +106,11 @@ Arcing was also tried where contact loss has a structural cause the model knows 
 steady arm in the line description of truth and model alike, contact loss then after
 every support): cuts of 8–20 % on C440 and 13 % on the EN 50318 line, truth 24–45 %.
 
+Folded on the span (:mod:`cwa.compare.periodicity`), the base model's residual repeats
+span after span where the hidden effect is alike in every span (joule,
+running_direction, steady_arm_mass, presag: ω² 0.87–0.94, periodic part 1.9–3.6× the
+floor) and does not with arcing at the line's irregularity (ω² 0.16).
+
 With no hidden effect, at most one candidate in total is significant over five seeds.
 With a concentrated mass hidden and left out of the candidates, the failure list
 locates it within ±5 m and no candidate is significant.
@@ -191,6 +196,22 @@ def test_adding_the_hidden_effect_cuts_the_error(hidden):
     result = _result(hidden)
     assert result.error_falls, _figures(result)
     assert result.truth_falls, _figures(result)
+
+
+@pytest.mark.parametrize("hidden", ["joule", "running_direction", "steady_arm_mass", "presag"])
+def test_an_effect_alike_in_every_span_leaves_a_residual_that_repeats_with_the_span(hidden):
+    # the base model's residual folded on the span (cwa.compare.periodicity): measured
+    # ω² 0.87–0.94 against the 0.3 the rule asks, its periodic part 2.4–3.2× the floor
+    comparison = _result(hidden).comparison
+    span = comparison.periodicity.span
+    assert span.repeats, (span.omega2, span.p_value)
+    assert span.periodic_rms_mm >= comparison.noise.pair_mm[-1]
+
+
+def test_arcing_at_the_irregularity_leaves_a_residual_that_does_not_repeat_with_the_span():
+    # the arcs follow the line's height irregularity, not the span: measured ω² 0.16
+    span = _result("arcing").comparison.periodicity.span
+    assert not span.repeats, (span.omega2, span.p_value)
 
 
 def test_no_hidden_effect_gives_at_most_one_significant_candidate_over_five_seeds():

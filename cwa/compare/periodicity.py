@@ -39,9 +39,12 @@ MIN_PHASE_SHARE = 0.8
 #: A fold "repeats" when its p-value is below this [-] and its ω² (the periodic share
 #: of the variance beyond what noise gives, below) is at least :data:`MIN_OMEGA2`: the
 #: p-value alone would call a share a hair above chance periodic on a long survey, and
-#: is optimistic (module docstring).
+#: is optimistic (module docstring). On the hidden-effect trials' surveys
+#: (:mod:`cwa.trials`) the base model's residual has ω² 0.78–0.94 where the hidden
+#: effect is alike in every span (joule, running_direction, steady_arm_mass, presag,
+#: second_pantograph, speed_spread), 0.16 with arcing at the line's irregularity.
 REPEAT_P_VALUE = 1e-3
-MIN_OMEGA2 = 0.1
+MIN_OMEGA2 = 0.3
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ from collections.abc import Mapping
 
 from cwa.compare.calibration import LadderRung
 from cwa.compare.periodicity import REPEAT_P_VALUE
-from cwa.compare.run import Comparison
+from cwa.compare.run import ALIGNMENT_CHECK_M, Comparison
 
 
 def _number(value: float) -> float | None:
@@ -116,46 +116,70 @@ def _best_candidate_lines(comparison: Comparison, helpful) -> list[str]:
     return lines
 
 
+def _fold_words(fold, period: str) -> str:
+    # scipy's F distribution underflows to 0 far out in the tail
+    p_words = f"p = {fold.p_value:.1g}" if fold.p_value > 0 else "p < 1e-300"
+    return (
+        f"folded on {period} ({fold.period_m:g} m), its mean per position explains "
+        f"{100 * fold.explained_share:.0f} % of its variance against "
+        f"{100 * fold.chance_share:.0f} % for noise alone, {p_words}; its periodic part "
+        f"{fold.periodic_rms_mm:.4f} mm RMS"
+    )
+
+
 def _periodicity_lines(comparison: Comparison) -> list[str]:
     """Whether the residual repeats span after span, and what that says of the miss."""
     folded = comparison.periodicity
     if folded is None:
         return []
-    span = folded.span
-    # scipy's F distribution underflows to 0 far out in the tail
-    p_words = f"p = {span.p_value:.1g}" if span.p_value > 0 else "p < 1e-300"
-    figures = (
-        f"folded on the {span.period_m:g} m span, its mean per position explains "
-        f"{100 * span.explained_share:.0f} % of its variance against "
-        f"{100 * span.chance_share:.0f} % for noise alone, {p_words}"
-    )
-    if not span.repeats:
-        return [
-            f"the residual does not repeat with the span ({figures}): what the model "
-            "misses is local or irregular rather than the same in every span"
-        ]
     floor = comparison.noise.pair_mm[-1]
-    size = f"its periodic part {span.periodic_rms_mm:.4f} mm RMS, noise floor {floor:.4f} mm"
-    if span.periodic_rms_mm < floor:
-        lines = [
-            f"the residual repeats span after span ({figures}), but {size}: within the "
-            "measurement error, which repeats with the span too where a campaign is "
-            "misplaced (its error follows the worn profile's slopes)"
+    span, two = folded.span, folded.two_spans
+    moved = any(abs(v) > ALIGNMENT_CHECK_M for v in comparison.alignment_check_m.values())
+    # a campaign misplaced along the wire errs by the worn profile's slopes, which
+    # repeat with the span: a periodic residual is then no proof of a missing effect
+    misplaced = (
+        "; part of it may be the error of a campaign misplaced along the wire (see the "
+        "alignment warning)"
+        if moved
+        else ""
+    )
+    alternates = (
+        two is not None
+        and two.repeats
+        and folded.alternation_p_value < REPEAT_P_VALUE
+        and two.periodic_rms_mm >= floor
+    )
+    if span.repeats and span.periodic_rms_mm < floor:
+        return [
+            f"the residual repeats span after span ({_fold_words(span, 'the span')}), "
+            f"but within the noise floor of {floor:.4f} mm: the measurement error repeats "
+            "with the span too where a campaign is misplaced"
         ]
-    else:
+    if span.repeats:
         lines = [
-            f"the residual repeats span after span ({figures}; {size}): what the model "
-            "misses acts alike in every span, as a dynamic effect does (steady arms, "
-            "pre-sag, traffic), not at one place"
+            f"the residual repeats span after span ({_fold_words(span, 'the span')}; "
+            f"noise floor {floor:.4f} mm): what the model misses is alike in every span "
+            "(a change of the dynamics, or of how the wear follows force, current or "
+            f"speed), not a local cause such as a concentrated mass{misplaced}"
         ]
-    two = folded.two_spans
-    if two is not None and folded.alternation_p_value < REPEAT_P_VALUE:
-        lines.append(
-            f"  and it alternates from span to span: folded on two spans it explains "
-            f"{100 * two.explained_share:.0f} % (p = {folded.alternation_p_value:.1g} for "
-            "the share beyond the span's)"
-        )
-    return lines
+        if alternates:
+            lines.append(
+                "  and it alternates from span to span: folded on two spans it explains "
+                f"{100 * two.explained_share:.0f} % (p = {folded.alternation_p_value:.1g} "
+                "for the share beyond the span's)"
+            )
+        return lines
+    if alternates:
+        return [
+            f"the residual repeats every two spans ({_fold_words(two, 'two spans')}; "
+            f"noise floor {floor:.4f} mm) but not every span: a cause at every other "
+            "support or span (registration arms pulling alternately, the line's height "
+            f"irregularity){misplaced}"
+        ]
+    return [
+        f"the residual does not repeat with the span ({_fold_words(span, 'the span')}): "
+        "what the model misses is local or irregular rather than the same in every span"
+    ]
 
 
 def summary_lines(comparison: Comparison) -> list[str]:
