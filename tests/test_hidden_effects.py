@@ -108,7 +108,7 @@ every support): cuts of 8–20 % on C440 and 13 % on the EN 50318 line, truth 24
 
 Folded on the span (:mod:`cwa.compare.periodicity`), the base model's residual repeats
 span after span where the hidden effect is alike in every span (joule,
-running_direction, steady_arm_mass, presag: ω² 0.87–0.94, periodic part 1.9–3.6× the
+running_direction, steady_arm_mass, presag: ω² 0.87–0.94, periodic part 2.4–3.2× the
 floor) and does not with arcing at the line's irregularity (ω² 0.16).
 
 With no hidden effect, at most one candidate in total is significant over five seeds.
