@@ -579,8 +579,9 @@ def test_the_summary_says_whether_the_residual_repeats_span_after_span(compariso
     big = lines_with(_fold(0.6, 0.1, 1e-40, 2.0 * floor))
     (line,) = [ln for ln in big if "repeats span after span" in ln]
     assert "alike in every span" in line and "misplaced" not in line
-    # with a campaign the alignment check puts 0.15 m off, the line says so
-    moved = dataclasses.replace(comparison, alignment_check_m={2021: 0.15})
+    # with a campaign the alignment check puts 0.12 m off (0.06 m a year against the
+    # one before, as the check holds them), the line says so
+    moved = dataclasses.replace(comparison, alignment_check_m={2021: 0.06, 2022: 0.06})
     assert any(
         "misplaced" in ln for ln in lines_with(_fold(0.6, 0.1, 1e-40, 2.0 * floor), base=moved)
     )

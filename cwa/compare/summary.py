@@ -13,6 +13,8 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 
+import numpy as np
+
 from cwa.compare.calibration import LadderRung
 from cwa.compare.periodicity import REPEAT_P_VALUE
 from cwa.compare.run import ALIGNMENT_CHECK_M, Comparison
@@ -134,7 +136,9 @@ def _periodicity_lines(comparison: Comparison) -> list[str]:
         return []
     floor = comparison.noise.pair_mm[-1]
     span, two = folded.span, folded.two_spans
-    moved = any(abs(v) > ALIGNMENT_CHECK_M for v in comparison.alignment_check_m.values())
+    # the check holds each campaign against the one before; the warning, its sum
+    relative = [comparison.alignment_check_m[y] for y in sorted(comparison.alignment_check_m)]
+    moved = bool(np.any(np.abs(np.cumsum(relative)) > ALIGNMENT_CHECK_M)) if relative else False
     # a campaign misplaced along the wire errs by the worn profile's slopes, which
     # repeat with the span: a periodic residual is then no proof of a missing effect
     misplaced = (
