@@ -15,7 +15,8 @@ is read against that chance level, with the one-way ANOVA F-test
 (``scipy.stats.f_oneway``) for its p-value. The bins of one phase class lie a period
 apart, far beyond the residual's correlation length, which is what the test assumes;
 neighbouring classes share the residual's smoothness, which makes the p-value somewhat
-optimistic, so read the share against chance first. A fold on two spans tells an
+optimistic, so the rule for "repeats" leans on ω², the share beyond what chance gives
+(:attr:`Periodicity.omega2`), as well. A fold on two spans tells an
 alternating pattern (registration arms pulling alternately, seed §1: irregularities two
 spans apart) from a plain span pattern: its extra share over the span fold is tested as
 a nested F-test.
