@@ -581,16 +581,13 @@ def compare_survey(
     base_intervals = [conditions(k, base_runs) for k in range(n_intervals)]
     alignment_check = forecast_alignment_check(series, measured, base_intervals, wear_terms)
     noise_checked = yearly_loss_noise_floor(series, relative_shift_m=alignment_check)
-    for year, gap in zip(
-        alignment_check, np.cumsum(list(alignment_check.values())).tolist(), strict=True
-    ):
-        if abs(gap) > ALIGNMENT_CHECK_M:
-            notes.append(
-                f"campaign {year}: the base model's forecast of it lines up {gap:+.2f} m from "
-                "where the alignment put it; the wear pattern may have moved along the wire "
-                "(heavy wear grows downstream) and the alignment followed it, an error the "
-                "noise floor does not include"
-            )
+    for year, gap in misplaced_campaigns(alignment_check).items():
+        notes.append(
+            f"campaign {year}: the base model's forecast of it lines up {gap:+.2f} m from "
+            "where the alignment put it; the wear pattern may have moved along the wire "
+            "(heavy wear grows downstream) and the alignment followed it, an error the "
+            "noise floor does not include"
+        )
     notes.extend(checked_floor_notes(noise, noise_checked))
     signatures = {}
     for name, (effect, runs) in tried.items():
@@ -766,6 +763,17 @@ ALIGNMENT_CHECK_M = 0.1
 #: Ratio of the floor with the alignment check to the survey's own floor worth a note
 #: [-]: the 20 % issue 5 allows the floor against the actual measurement error.
 CHECKED_FLOOR_RATIO = 1.2
+
+
+def misplaced_campaigns(alignment_check_m: Mapping[int, float]) -> dict[int, float]:
+    """Campaigns the alignment check puts more than :data:`ALIGNMENT_CHECK_M` off [m].
+
+    The check holds each campaign against the one before; a campaign's offset from where
+    the alignment put it is their sum since the reference, by year.
+    """
+    years = sorted(alignment_check_m)
+    total = np.cumsum([alignment_check_m[y] for y in years]).tolist()
+    return {y: g for y, g in zip(years, total, strict=True) if abs(g) > ALIGNMENT_CHECK_M}
 
 
 def checked_floor_notes(noise: NoiseFloor, checked: NoiseFloor) -> list[str]:

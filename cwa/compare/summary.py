@@ -13,11 +13,9 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 
-import numpy as np
-
 from cwa.compare.calibration import LadderRung
 from cwa.compare.periodicity import REPEAT_P_VALUE
-from cwa.compare.run import ALIGNMENT_CHECK_M, Comparison
+from cwa.compare.run import Comparison, misplaced_campaigns
 
 
 def _number(value: float) -> float | None:
@@ -136,9 +134,7 @@ def _periodicity_lines(comparison: Comparison) -> list[str]:
         return []
     floor = comparison.noise.pair_mm[-1]
     span, two = folded.span, folded.two_spans
-    # the check holds each campaign against the one before; the warning, its sum
-    relative = [comparison.alignment_check_m[y] for y in sorted(comparison.alignment_check_m)]
-    moved = bool(np.any(np.abs(np.cumsum(relative)) > ALIGNMENT_CHECK_M)) if relative else False
+    moved = bool(misplaced_campaigns(comparison.alignment_check_m))
     # a campaign misplaced along the wire errs by the worn profile's slopes, which
     # repeat with the span: a periodic residual is then no proof of a missing effect
     misplaced = (
