@@ -402,3 +402,62 @@ def align_survey(
             )
         )
     return out
+
+
+def loss_induced_shift_m(series: AlignedSeries, yearly_loss_mm: np.ndarray) -> dict[int, float]:
+    """Offsets the alignment gives campaigns that differ from the reference only by a loss.
+
+    Each later campaign is built as the reference campaign's aligned profile less the
+    cumulative loss since the reference, on the wire (no offset of its own), and aligned
+    against the reference as :func:`align_series` aligns a survey. What comes out is
+    the alignment's error due to the loss alone: a worn pattern that moves along the
+    wire from year to year (under heavy wear a worn spot raises the force just after
+    it, so it grows downstream) drags the correlation with it. Given the noise-free
+    loss of a synthetic survey it reproduces the campaigns' actual offset errors (on
+    the null trials of :mod:`cwa.trials`, seeds 601–605, 0.07–0.20 m, within 0.01 m).
+    Given a model's loss it is that model's estimate of the error.
+
+    The reference campaign's own noise is in every built campaign, where a measured
+    campaign has noise of its own; it holds the correlation peak a little nearer zero
+    (by up to 0.014 m on the sparse worn spots of tests/test_alignment_loss_shift.py
+    with 0.03 mm of noise; not at all without noise).
+
+    Parameters
+    ----------
+    series : AlignedSeries
+    yearly_loss_mm : ndarray, shape (campaigns − 1, bins)
+        Loss of average thickness between consecutive campaigns on the aligned grid
+        [mm] (NaN where unknown: those bins become gaps of every later campaign).
+
+    Returns
+    -------
+    dict of int to float
+        By year, the distance [m] the alignment adds to the campaign's positions
+        (the convention of ``shift_m``); 0 for the reference.
+
+    Raises
+    ------
+    InputError
+        A loss of the wrong shape.
+    """
+    loss = np.asarray(yearly_loss_mm, dtype=float)
+    years = [int(y) for y in series.years]
+    expected = (len(years) - 1, series.position_m.size)
+    if loss.shape != expected:
+        raise InputError(f"yearly_loss_mm has shape {loss.shape}, expected {expected}")
+    k_ref = years.index(int(series.reference_year))
+    # cumulative loss from the reference to each campaign (NaN propagates: a gap)
+    steps = np.vstack([np.zeros((1, loss.shape[1])), np.cumsum(loss, axis=0)])
+    cumulative = steps - steps[k_ref]
+    reference = series.avg_thickness_mm[k_ref]
+    built = {y: reference - cumulative[k] for k, y in enumerate(years)}
+    positions = {y: series.position_m for y in years}
+    aligned = align_series(
+        positions,
+        built,
+        built,
+        reference_year=int(series.reference_year),
+        max_shift_m=4.0 * series.sampling_interval_m,
+        sampling_interval_m=series.sampling_interval_m,
+    )
+    return {y: float(aligned.shift_m[y]) for y in years}
