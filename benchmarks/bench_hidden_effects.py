@@ -5,8 +5,23 @@ the removal trial and the null trials over several seeds) and prints one line pe
 trial: the hidden effect's share of the loss against the noise floor, its rank and
 whether it is significant, the held-out RMSE against the measurement before → after
 adding it (% cut) and the floor, the RMSE against the noise-free truth before → after,
-and the three criteria of issue 5. Then every candidate's ΔRMSE, two bootstrap SE and
-ΔBIC, and the wall time.
+and the three criteria of issue 5. Then, for the whole survey, its measurement error
+against the floor, where the alignment left each campaign against where the noise-free
+loss alone moves it (:func:`cwa.analysis.alignment.loss_induced_shift_m`), the floor
+with those offsets and the share against the measurement error; every candidate's
+ΔRMSE, two bootstrap SE and ΔBIC; and the wall time.
+
+Whole survey, measured on 2026-12-15 (752 s in all): measurement error over floor 0.97
+(joule), 0.83 (running_direction), 1.29 (steady_arm_mass), 1.52 (presag), 1.55
+(arcing), 1.22 (concentrated_mass), 3.20 (second_pantograph), 2.02 (speed_spread),
+1.22 (removal), 1.25–1.74 (nulls 601–605); campaigns 0.07–0.50 m off the wire where the
+traffic runs one way, and the truth's loss alone moves them there within 0.026 m; with
+those offsets the floor gives 0.83–1.17 on all but arcing (1.55). Against the
+measurement error instead of the floor the shares are 3.55× (joule), 4.51×
+(running_direction), 2.64× (steady_arm_mass), 2.84× (presag), 2.04× (arcing), 2.19×
+(concentrated_mass), 1.14× (second_pantograph), 2.05× (speed_spread): with a floor
+that matched the error, only joule and running_direction would meet the issue's
+premise of 3×.
 
 Measured on 2026-12-15 (2 workers, 715 s in all; 819 s in an earlier run beside other
 work), with part 3 of the noise floor on one-sided steps (:mod:`cwa.compare.scores`),
@@ -91,6 +106,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import sys
 import time
 
@@ -127,6 +143,31 @@ def print_candidates(result: TrialResult) -> None:
         print(f"    searched: {words}")
 
 
+def print_floor(result: TrialResult) -> None:
+    """The whole survey's floor against its actual measurement error, and why they differ.
+
+    The campaigns' offset errors (estimated less the synthesis's own) beside the offsets
+    the noise-free loss alone gives them (the worn pattern moving along the wire), and
+    the floor with those offsets as further misalignments.
+    """
+    years = sorted(result.offset_error_m)[1:]
+    off = " ".join(f"{result.offset_error_m[y]:+.3f}" for y in years)
+    loss = " ".join(f"{result.loss_offset_m[y]:+.3f}" for y in years)
+    error = result.measurement_error_total_mm
+    print(
+        f"    whole survey: measurement error {error:.4f} mm, floor {result.floor_total_mm:.4f}"
+        f" (error/floor {error / result.floor_total_mm:.2f}); campaigns off the wire by {off} m,"
+        f" the truth's loss alone moves them by {loss} m; floor with those"
+        f" {result.floor_with_loss_offsets_mm:.4f} (error/floor"
+        f" {error / result.floor_with_loss_offsets_mm:.2f})"
+        + (
+            ""
+            if math.isnan(result.share_mm)  # a null trial
+            else f"; share/measurement error {result.share_over_error:.2f}"
+        )
+    )
+
+
 def print_hidden(result: TrialResult) -> None:
     trial = result.trial
     if result.rank is None:
@@ -147,6 +188,7 @@ def print_hidden(result: TrialResult) -> None:
         f"{_verdict(result.error_falls)}, truth cut≥60% {_verdict(result.truth_falls)}"
         f" | {result.seconds:.0f} s"
     )
+    print_floor(result)
     print_candidates(result)
     sys.stdout.flush()
 
@@ -164,6 +206,7 @@ def print_removal(result: TrialResult, mass_m: float) -> None:
         f"{largest.start_m:.1f}–{largest.end_m:.1f} m; significant candidates: "
         f"{', '.join(result.significant) or 'none'} | {result.seconds:.0f} s"
     )
+    print_floor(result)
     print_candidates(result)
     sys.stdout.flush()
 
@@ -269,6 +312,7 @@ def main(argv: list[str] | None = None) -> None:
                 f" significant: {', '.join(result.significant) or 'none'}"
                 f" (of {len(result.comparison.candidates)}) | {result.seconds:.0f} s"
             )
+            print_floor(result)
             sys.stdout.flush()
         print(
             f"null, {args.null_seeds} seeds: {total} significant of {tried} candidate fits "

@@ -12,6 +12,11 @@ every other effect of the catalogue a candidate. It reports:
   effect alone;
 * the **noise floor** of the survey (:func:`cwa.compare.scores.yearly_loss_noise_floor`),
   over all pairs (against the share) and of the held-out pair (against the RMSE);
+* the **measurement error** the floor estimates, RMS of (measured − noise-free) loss,
+  of the held-out pair and over all pairs, and where the alignment left each campaign
+  against where the noise-free loss alone moves it
+  (:func:`cwa.analysis.alignment.loss_induced_shift_m`), with the floor those offsets
+  give: what the floor misses on heavily worn surveys, and why;
 * the hidden effect's **rank** among the candidates and whether it is significant,
   every candidate reported significant, and the held-out RMSE before and after adding
   it, against the measurement and against the noise-free truth (over the same bins,
@@ -38,11 +43,11 @@ from pathlib import Path
 
 import numpy as np
 
-from cwa.analysis.alignment import AlignedSeries, align_survey
+from cwa.analysis.alignment import AlignedSeries, align_survey, loss_induced_shift_m
 from cwa.compare.dynamic import dynamic_effects
 from cwa.compare.effects import builtin_effects
 from cwa.compare.run import CompareCase, Comparison, compare_survey
-from cwa.compare.scores import loss_scores
+from cwa.compare.scores import loss_scores, yearly_loss_noise_floor
 from cwa.sim.presets import get_preset
 from cwa.survey import read_survey
 from cwa.synth import (
@@ -138,6 +143,19 @@ class TrialResult:
     measurement_error_mm : float
         RMS of the held-out pair's (measured − noise-free) loss [mm]: what the floor
         estimates.
+    measurement_error_total_mm : float
+        The same over every pair [mm]: what ``floor_total_mm`` estimates.
+    offset_error_m : dict of int to float
+        Each campaign's estimated offset less the synthesis's own [m]: where the
+        alignment left it off the wire (0 for the reference).
+    loss_offset_m : dict of int to float
+        The offset the noise-free loss alone gives each campaign
+        (:func:`cwa.analysis.alignment.loss_induced_shift_m`) [m]: the part of
+        ``offset_error_m`` the worn pattern's movement explains.
+    floor_with_loss_offsets_mm : float
+        The noise floor over every pair with ``loss_offset_m`` as further misalignments
+        (:func:`cwa.compare.scores.yearly_loss_noise_floor`) [mm]: the floor with the
+        alignment error it cannot see from the thickness supplied.
     comparison : Comparison
     seconds : float
         Wall time of the trial [s].
@@ -154,6 +172,10 @@ class TrialResult:
     truth_before_mm: float
     truth_after_mm: float
     measurement_error_mm: float
+    measurement_error_total_mm: float
+    offset_error_m: dict[int, float]
+    loss_offset_m: dict[int, float]
+    floor_with_loss_offsets_mm: float
     comparison: Comparison
     seconds: float
 
@@ -161,6 +183,12 @@ class TrialResult:
     def share_ratio(self) -> float:
         """Share over the noise floor of all pairs [-]."""
         return self.share_mm / self.floor_total_mm
+
+    @property
+    def share_over_error(self) -> float:
+        """Share over the actual measurement error of all pairs [-]: the premise as it
+        would read with a noise floor that matched that error."""
+        return self.share_mm / self.measurement_error_total_mm
 
     @property
     def rmse_cut(self) -> float:
@@ -300,6 +328,18 @@ def run_trial(
         hidden = comparison.candidates[rank - 1].result
         after = hidden.scores.rmse_mm
         truth_after = loss_scores(true_last, hidden.predicted_mm[-1]).rmse_mm
+    true = truth_on_series(made, series)
+    error = comparison.measured_mm - true
+    offset_error = {
+        int(y): float(series.shift_m[int(y)] - made.truth.shift_m.get(int(y), 0.0))
+        for y in series.years
+    }
+    loss_offset = loss_induced_shift_m(series, true)
+    years = [int(y) for y in series.years]
+    # the floor's convention: each campaign's distance to the wire against the one before
+    relative = {
+        years[k]: -(loss_offset[years[k]] - loss_offset[years[k - 1]]) for k in range(1, len(years))
+    }
     return TrialResult(
         trial=trial,
         share_mm=share,
@@ -312,6 +352,12 @@ def run_trial(
         truth_before_mm=float(loss_scores(true_last, base.predicted_mm[-1]).rmse_mm),
         truth_after_mm=float(truth_after),
         measurement_error_mm=float(loss_scores(true_last, comparison.measured_mm[-1]).rmse_mm),
+        measurement_error_total_mm=float(np.sqrt(np.nanmean(error**2))),
+        offset_error_m=offset_error,
+        loss_offset_m=loss_offset,
+        floor_with_loss_offsets_mm=float(
+            yearly_loss_noise_floor(series, relative_shift_m=relative).total_mm
+        ),
         comparison=comparison,
         seconds=time.perf_counter() - start,
     )

@@ -13,6 +13,13 @@ The criteria are the issue's, untouched:
 * adding it cuts the held-out RMSE against the measurement by ≥ 40 % to within 2× the
   noise floor, and against the noise-free truth by ≥ 60 %.
 
+The premise is checked against the noise floor, as the issue words it. On these
+heavily worn surveys the measurement error is 0.83–3.2× the floor, more than 1.2× on
+all but two (the worn pattern moving along the wire; see
+``test_what_the_floor_misses_on_heavy_wear_is_the_worn_pattern_moving``): against the
+measurement error itself the shares are 3.55× (joule) and 4.51× (running_direction),
+but 2.04× (arcing), 2.64× (steady_arm_mass) and 2.84× (presag).
+
 The issue asks for arcing, joule, running_direction and two dynamic effects of our
 choice: ``steady_arm_mass`` and ``presag``. All five meet every criterion. ``presag``
 (the contact wire hung level where the line says 0.055 m of pre-sag, EN 50318 line,
@@ -154,6 +161,15 @@ def _result(hidden: str):
     return run_trial(STANDARD[hidden])
 
 
+NULL_SEEDS = (601, 602, 603, 604, 605)
+
+
+@functools.cache
+def _null(seed: int):
+    (trial,) = null_trials([seed])
+    return run_trial(trial)
+
+
 def _figures(result) -> str:
     return (
         f"share {result.share_mm:.4f} mm = {result.share_ratio:.2f}× floor, rank {result.rank}"
@@ -216,10 +232,33 @@ def test_arcing_at_the_irregularity_leaves_a_residual_that_does_not_repeat_with_
 
 def test_no_hidden_effect_gives_at_most_one_significant_candidate_over_five_seeds():
     found = []
-    for trial in null_trials([601, 602, 603, 604, 605]):
-        result = run_trial(trial)
-        found += [(trial.seed, name) for name in result.significant]
+    for seed in NULL_SEEDS:
+        found += [(seed, name) for name in _null(seed).significant]
     assert len(found) <= 1, found
+
+
+@pytest.mark.parametrize(
+    "name",
+    [f"null{seed}" for seed in NULL_SEEDS] + [n for n in STANDARD if n != "arcing"],
+)
+def test_what_the_floor_misses_on_heavy_wear_is_the_worn_pattern_moving(name):
+    """The noise floor under-states these surveys' measurement error by up to 3.2×.
+
+    The cause: the worn pattern moves along the wire and the alignment follows it.
+    The offsets the noise-free loss alone gives the campaigns
+    (cwa.analysis.alignment.loss_induced_shift_m) must be where the alignment left
+    them (0.1–0.5 m off the wire), to 0.03 m (measured: within 0.026 m), and with
+    them as further misalignments the floor must match the whole survey's measurement
+    error within the issue's 20 % (measured 0.83–1.17×). The floor itself cannot use
+    them: they need the noise-free loss, which a survey does not have (see
+    cwa.compare.scores). Arcing is left out: its pits are narrower than a bin and the
+    floor misses their resampling error (1.55×, offsets within 0.02 m).
+    """
+    result = _null(int(name[4:])) if name.startswith("null") else _result(name)
+    for year, error in result.offset_error_m.items():
+        assert result.loss_offset_m[year] == pytest.approx(error, abs=0.03), year
+    ratio = result.measurement_error_total_mm / result.floor_with_loss_offsets_mm
+    assert 0.8 <= ratio <= 1.2, ratio
 
 
 def test_a_mass_left_out_of_the_catalogue_is_located_by_the_failures():

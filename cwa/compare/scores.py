@@ -98,6 +98,20 @@ floor the comparison is judged against. Arc pits narrower than a bin are the oth
 the curvature model of part 2 misses most of their resampling error (1.5–2.1× on the
 survey of the arcing trial on a straight wire; 1.1–1.8× on the irregular line it now
 runs on).
+
+**What the floor misses, measured.** The offset the alignment gives a campaign because
+of the loss alone can be computed (:func:`cwa.analysis.alignment.loss_induced_shift_m`):
+given the noise-free loss of a trial survey it is where the alignment left the
+campaigns, within 0.01 m on the five null trials and 0.026 m on all fourteen trial
+surveys (offsets of up to 0.50 m), and with those offsets in part 3
+(``relative_shift_m``) this floor matches the whole survey's actual error to 0.83–1.17×
+on all of them but the arcing trial's (1.55×, its pits above; figures printed by
+``benchmarks/bench_hidden_effects.py``, asserted in tests/test_hidden_effects.py). So
+the formula is right; what it lacks on a real survey is the noise-free loss. A model's
+loss will not do yet: the movement comes from the loss's structure at the scale of a
+bin (the truth's loss smoothed over three bins moves the alignment a third as far),
+which the base model's fitted loss carries only in part (correlation 0.78–0.85 with
+the truth's on seeds 601 and 605, moving the alignment 0.3–0.7 times as far).
 """
 
 from __future__ import annotations
