@@ -109,9 +109,11 @@ on all of them but the arcing trial's (1.55×, its pits above; figures printed b
 ``benchmarks/bench_hidden_effects.py``, asserted in tests/test_hidden_effects.py). So
 the formula is right; what it lacks on a real survey is the noise-free loss. A model's
 loss will not do yet: the movement comes from the loss's structure at the scale of a
-bin (the truth's loss smoothed over three bins moves the alignment a third as far),
-which the base model's fitted loss carries only in part (correlation 0.78–0.85 with
-the truth's on seeds 601 and 605, moving the alignment 0.3–0.7 times as far).
+bin (the truth's loss smoothed over three bins moves the alignment a third to a half
+as far), which the base model's fitted loss carries only in part (correlation
+0.78–0.85 with the truth's on seeds 601 and 605, moving the alignment 0.3–0.7 times as
+far); the truth evolves on 0.1 m sub-bins, the model on the survey's 0.5 m bins, and
+the survey does not resolve the sub-bin shape of a worn spot that the model would need.
 """
 
 from __future__ import annotations
