@@ -319,8 +319,8 @@ def run_trial(
     # the held-out RMSE against the truth is taken over the bins of the one against the
     # measurement: those the held-out pair measures (the grid's ends and the dropouts
     # carry a prediction but no measurement to have calibrated or judged it on)
-    true_last = truth_on_series(made, series)[-1]
-    true_last = np.where(np.isfinite(comparison.measured_mm[-1]), true_last, np.nan)
+    true = truth_on_series(made, series)
+    true_last = np.where(np.isfinite(comparison.measured_mm[-1]), true[-1], np.nan)
     names = [c.effect for c in comparison.candidates]
     rank = names.index(trial.hidden) + 1 if trial.hidden in names else None
     after = truth_after = float("nan")
@@ -328,7 +328,6 @@ def run_trial(
         hidden = comparison.candidates[rank - 1].result
         after = hidden.scores.rmse_mm
         truth_after = loss_scores(true_last, hidden.predicted_mm[-1]).rmse_mm
-    true = truth_on_series(made, series)
     error = comparison.measured_mm - true
     offset_error = {
         int(y): float(series.shift_m[int(y)] - made.truth.shift_m.get(int(y), 0.0))
