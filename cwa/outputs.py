@@ -22,6 +22,11 @@ from cwa import __version__
 from cwa.errors import InputError
 
 MANIFEST_NAME = "cwa-manifest.json"
+#: Floats in the result tables cwa writes as CSV (not the raw simulated histories, which
+#: keep full precision for their invariants): ten significant digits keep 0.1 mm and 1 mm
+#: positions exact on lines up to 1 000 km, and drop the binary tails of arithmetic on
+#: rounded values (10.2 − 9.94 written as 0.26, not 0.2599999999999998).
+CSV_FLOAT_FORMAT = "%.10g"
 
 
 def sha256_of(path: str | Path) -> str:

@@ -115,7 +115,7 @@ def run(args) -> int:
 
     from cwa.analysis.irregularities import irregularities_table
     from cwa.analyze import analyze_survey, findings_to_dict
-    from cwa.outputs import check_writable, output_folder
+    from cwa.outputs import CSV_FLOAT_FORMAT, check_writable, output_folder
     from cwa.survey import read_survey
 
     t0 = time.perf_counter()
@@ -150,7 +150,9 @@ def run(args) -> int:
             table.insert(0, "wire", f.wire)
             table.insert(0, "section", f.section)
             tables.append(table)
-        pd.concat(tables, ignore_index=True).to_csv(tmp / "irregularities.csv", index=False)
+        pd.concat(tables, ignore_index=True).to_csv(
+            tmp / "irregularities.csv", index=False, float_format=CSV_FLOAT_FORMAT
+        )
         if args.figures > 0:
             from cwa.report.figures import analysis_figures, save_figures
 

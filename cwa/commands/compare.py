@@ -231,7 +231,7 @@ def run(args) -> int:
         )
 
     from cwa.compare.locations import structure_positions
-    from cwa.outputs import output_folder
+    from cwa.outputs import CSV_FLOAT_FORMAT, output_folder
     from cwa.report.compare_figures import compare_figures
     from cwa.report.figures import save_figures
 
@@ -244,8 +244,12 @@ def run(args) -> int:
     with output_folder(args.out, "compare", inputs, parameters) as folder:
         diagnosis = diagnosis_dict(comparison)
         (folder / "diagnosis.json").write_text(json.dumps(diagnosis, indent=2) + "\n")
-        _residual_table(comparison).to_csv(folder / "residual.csv", index=False)
-        _ladder_table(comparison).to_csv(folder / "ladder.csv", index=False)
+        _residual_table(comparison).to_csv(
+            folder / "residual.csv", index=False, float_format=CSV_FLOAT_FORMAT
+        )
+        _ladder_table(comparison).to_csv(
+            folder / "ladder.csv", index=False, float_format=CSV_FLOAT_FORMAT
+        )
         structure = structure_positions(catenary, args.survey_offset_m)
         save_figures(compare_figures(comparison, structure), folder)
 

@@ -31,6 +31,7 @@ from cwa.commands._case import (
 )
 from cwa.commands._progress import simulation_progress
 from cwa.errors import InputError
+from cwa.outputs import CSV_FLOAT_FORMAT
 
 HELP = "Evolve contact-wire wear over months of traffic (simulate, wear per pass, repeat)."
 
@@ -104,7 +105,7 @@ def _irregularity(args, catenary):
 
 def _write_table(df, path: Path, fmt: str) -> None:
     if fmt == "csv":
-        df.to_csv(path, index=False)
+        df.to_csv(path, index=False, float_format=CSV_FLOAT_FORMAT)
     else:
         df.to_parquet(path, index=False)
 
