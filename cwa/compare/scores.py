@@ -71,7 +71,13 @@ and the correlation alignment follows the pattern, not the wire. Nothing in the
 thickness alone tells that movement from a position offset of the campaign (the
 pattern moves as one: aligned on texture of 3, 7.5, 15 or 40 m, or on either half of
 the line alone, the campaigns of the trial surveys agree within 0.07 m while their
-true offset error is 0.1–0.5 m), so the floor does not include it: on the heavily
+true offset error is 0.1–0.5 m; correlated on wavelengths above 5 m only, where the
+catenary's own pattern of droppers and spans is fixed to the wire, the offset errors
+halve on a null trial, seed 605, from 0.085/0.153/0.195 to 0.050/0.073/0.083 m, and on
+the speed-spread trial, but grow on the steady-arm trial, from 0.09–0.21 to 0.14–0.25 m,
+whose worn spots at the arms move with the pattern; and that band alone costs precision
+on lightly worn surveys, 0.021 against 0.016 m RMS on twelve example surveys), so the
+floor does not include it: on the heavily
 worn hidden-effect surveys (:mod:`cwa.trials`, the pattern moving up to 0.2 m a year)
 the actual error is up to 4.0× the floor of a pair, and 1.25–1.74× the whole survey's
 floor on five null trials (seeds 601–605; 1.40–2.07× with a central gradient in part 3).
@@ -97,7 +103,12 @@ with reversed traffic (which the base model forecasts moving although it does no
 floor the comparison is judged against. Arc pits narrower than a bin are the other case:
 the curvature model of part 2 misses most of their resampling error (1.5–2.1× on the
 survey of the arcing trial on a straight wire; 1.1–1.8× on the irregular line it now
-runs on).
+runs on). A top-hat model of each pit bin in its place (the pit's width from the bin
+minimum, as :mod:`cwa.compare.wire_profile` builds it, its position uniform in the bin,
+the two campaigns' pits matched where their bins overlap) brings that survey's whole
+ratio from 1.49–1.55 to 0.94–0.97, but puts the floor of its held-out pair at 1.4–1.6×
+the error there: 17–35 pit bins a campaign, of 1–2 mm RMS excess, are too few for one
+survey's error to sit near the expectation, so it is not part of the floor.
 
 **What the floor misses, measured.** The offset the alignment gives a campaign because
 of the loss alone can be computed (:func:`cwa.analysis.alignment.loss_induced_shift_m`):
