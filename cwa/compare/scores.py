@@ -123,8 +123,21 @@ loss will not do yet: the movement comes from the loss's structure at the scale 
 bin (the truth's loss smoothed over three bins moves the alignment a third to a half
 as far), which the base model's fitted loss carries only in part (correlation
 0.78–0.85 with the truth's on seeds 601 and 605, moving the alignment 0.3–0.7 times as
-far); the truth evolves on 0.1 m sub-bins, the model on the survey's 0.5 m bins, and
-the survey does not resolve the sub-bin shape of a worn spot that the model would need.
+far). What it lacks is the sub-bin shape of the wire it is simulated on, measured on
+null seed 605 with the campaigns at their true offsets (the base model's mechanical
+loss of each interval scaled to the measured mean; the truth's loss moves the
+campaigns 0.086, 0.152 and 0.200 m): on the measured campaigns as
+:mod:`cwa.compare.wire_profile` builds them the forecast moves them 0.023, 0.053 and
+0.091 m (correlation with the truth's loss 0.81–0.83); on the truth's noise-free bin
+averages, or its bin averages and minima, the same (0.021–0.096 m), so neither the
+coach's noise nor the rounding is the cause; counting the wear on 0.1 m instead of
+0.5 m bins changes nothing (0.019–0.082 m); on the truth's own 0.1 m wire 0.052, 0.115
+and 0.170 m (correlation 0.87–0.89). A wire given the sub-bin shape of the model's own
+forecast, nudged smoothly to each campaign's bin averages, after a one-year spin-up on
+the first campaign, gets 0.059, 0.111 and 0.155 m (correlation 0.87–0.88, RMSE against
+the truth's loss 8–11 % lower); on the steady-arm and pre-sag trials, whose base model
+misses the hidden effect, it changes nothing (correlation 0.29–0.39 either way). That
+lead is not built into the comparison.
 """
 
 from __future__ import annotations
