@@ -136,8 +136,13 @@ and 0.170 m (correlation 0.87–0.89). A wire given the sub-bin shape of the mod
 forecast, nudged smoothly to each campaign's bin averages, after a one-year spin-up on
 the first campaign, gets 0.059, 0.111 and 0.155 m (correlation 0.87–0.88, RMSE against
 the truth's loss 8–11 % lower); on the steady-arm and pre-sag trials, whose base model
-misses the hidden effect, it changes nothing (correlation 0.29–0.39 either way). That
-lead is not built into the comparison.
+misses the hidden effect, it changes nothing (correlation 0.29–0.39 either way). In the
+full comparison (fitted, scored on the held-out interval) that wire lowers the RMSE
+against the truth by 14 % on seed 605 (0.126 → 0.109 mm) but raises it against the
+measurement (0.167 → 0.184 mm, the measured loss carrying the alignment's error), and
+changes neither on seed 601 (0.097 → 0.099 and 0.146 → 0.146 mm), nor the alignment
+check's floor (actual error over it 1.45 → 1.37 and 1.21 → 1.21). So that lead is not
+built into the comparison.
 """
 
 from __future__ import annotations
