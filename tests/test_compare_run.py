@@ -521,13 +521,7 @@ def test_the_chained_forecast_finds_where_a_migrating_pattern_put_each_campaign(
     losses = [true[k] - true[k + 1] for k in range(len(years) - 1)]
     on_grid = [np.interp(series.position_m, x, loss) for loss in losses]
 
-    class TrueLoss:
-        def loss_mm(self, k):
-            return on_grid[k]
-
-    check = forecast_alignment_check(
-        series, yearly_loss_mm(series), range(len(losses)), [TrueLoss()]
-    )
+    check = forecast_alignment_check(series, yearly_loss_mm(series), np.stack(on_grid))
     found = np.cumsum([check[y] for y in years[1:]])
     np.testing.assert_allclose(found, [0.2, 0.4, 0.6], atol=0.02)
 

@@ -51,6 +51,7 @@ from cwa.compare.calibration import (
     rank_candidates,
 )
 from cwa.compare.dynamic import (
+    RunningDirection,
     dynamic_effects,
     dynamic_signature_mm,
     is_dynamic,
@@ -579,16 +580,6 @@ def compare_survey(
         return interval_conditions(position, passes, initial[k], wire, by_settings[k], runs)
 
     base_intervals = [conditions(k, base_runs) for k in range(n_intervals)]
-    alignment_check = forecast_alignment_check(series, measured, base_intervals, wear_terms)
-    noise_checked = yearly_loss_noise_floor(series, relative_shift_m=alignment_check)
-    for year, gap in misplaced_campaigns(alignment_check).items():
-        notes.append(
-            f"campaign {year}: the base model's forecast of it lines up {gap:+.2f} m from "
-            "where the alignment put it; the wear pattern may have moved along the wire "
-            "(heavy wear grows downstream) and the alignment followed it, an error the "
-            "noise floor does not include"
-        )
-    notes.extend(checked_floor_notes(noise, noise_checked))
     signatures = {}
     for name, (effect, runs) in tried.items():
         if runs == ():
@@ -673,6 +664,18 @@ def compare_survey(
             signatures, measured, final_effects, candidates=remaining, **options
         )
 
+    # the forecast is the fitted baseline's, so that it runs the baseline's traffic
+    # (a line run both ways wears its pattern in place)
+    alignment_check = forecast_alignment_check(series, measured, ladder[0].result.predicted_mm)
+    noise_checked = yearly_loss_noise_floor(series, relative_shift_m=alignment_check)
+    for year, gap in misplaced_campaigns(alignment_check).items():
+        notes.append(
+            f"campaign {year}: the base model's forecast of it lines up {gap:+.2f} m from "
+            "where the alignment put it; the wear pattern may have moved along the wire "
+            "(heavy wear grows downstream) and the alignment followed it, an error the "
+            "noise floor does not include"
+        )
+    notes.extend(checked_floor_notes(noise, noise_checked))
     residual = measured[-1] - ladder[-1].result.predicted_mm[-1]
     classes = survey_location_classes(position, case.catenary, case.survey_offset_m)
     last = by_settings[-1]
@@ -804,10 +807,7 @@ def checked_floor_notes(noise: NoiseFloor, checked: NoiseFloor) -> list[str]:
 
 
 def forecast_alignment_check(
-    series: AlignedSeries,
-    measured_mm: np.ndarray,
-    intervals: Sequence[IntervalConditions],
-    wear_terms: Sequence[Effect],
+    series: AlignedSeries, measured_mm: np.ndarray, modelled_mm: np.ndarray
 ) -> dict[int, float]:
     """Where each later campaign lines up against the base model's forecast of it [m].
 
@@ -815,8 +815,9 @@ def forecast_alignment_check(
     alignment`). Under heavy wear the worn pattern moves downstream from year to year
     (a worn spot raises the force just after it), and the correlation follows the
     pattern rather than the wire. The forecast of campaign k+1 is campaign k minus the
-    modelled loss of the interval (the base model's wear terms, scaled to the measured
-    mean loss); it carries the pattern's movement as the model sees it. The forecasts
+    modelled loss of the interval (``modelled_mm``, the fitted base model's prediction in
+    the comparison, scaled to the measured mean loss); it carries the pattern's movement
+    as the model sees it. The forecasts
     are chained from the first campaign (the reference, on the wire by definition):
     campaign k enters the forecast of k+1 at the place its own forecast put it, since a
     misplaced campaign k would pass its error on as half-relative, half-absolute (on
@@ -825,6 +826,14 @@ def forecast_alignment_check(
     0.203 m chained, and as 0.060, 0.149 and 0.244 m summed from unchained forecasts).
     The returned offsets are a check on the alignment, not a correction: a model
     missing an effect forecasts a biased pattern too.
+
+    Parameters
+    ----------
+    series : AlignedSeries
+    measured_mm : ndarray, shape (intervals, bins)
+        Measured yearly loss [mm] (:func:`cwa.compare.scores.yearly_loss_mm`).
+    modelled_mm : ndarray, shape (intervals, bins)
+        The model's loss of each interval [mm]; only its shape matters.
 
     Returns
     -------
@@ -837,8 +846,7 @@ def forecast_alignment_check(
     out: dict[int, float] = {}
     placed = series.avg_thickness_mm[0]  # the reference campaign, on the wire
     previous = 0.0
-    for k, interval in enumerate(intervals):
-        modelled = sum(np.asarray(e.loss_mm(interval), dtype=float) for e in wear_terms)
+    for k, modelled in enumerate(np.asarray(modelled_mm, dtype=float)):
         ok = np.isfinite(measured_mm[k]) & np.isfinite(modelled)
         if ok.sum() < 10 or not np.nanmean(modelled[ok]) > 0:
             break  # the chain needs every link
@@ -856,6 +864,28 @@ def forecast_alignment_check(
         out[year] = float(gap - previous)
         previous = gap
     return out
+
+
+def fitted_reverse_share(
+    fit, signatures: Mapping[str, np.ndarray], wear_names: Sequence[str], rows: slice
+) -> float:
+    """Share of the traffic a fitted model runs reversed [-] (0 without ``running_direction``).
+
+    The model's prediction is Σ c_e·L_e + c_r·(L_rev − L_fwd), L at the published
+    coefficients (:mod:`cwa.compare.dynamic`), so the share is c_r over the wear terms'
+    mean factor, weighted by their loss over the fitted intervals ``rows``; clipped to
+    0…1.
+    """
+    name = RunningDirection.name
+    if name not in fit.effects:
+        return 0.0
+    coefficient = dict(zip(fit.effects, np.asarray(fit.coefficients, dtype=float), strict=True))
+    terms = [n for n in wear_names if n in coefficient]
+    published = sum(np.nansum(signatures[n][rows]) for n in terms)
+    fitted = sum(coefficient[n] * np.nansum(signatures[n][rows]) for n in terms)
+    if not (published > 0 and fitted > 0):
+        return 0.0
+    return float(np.clip(coefficient[name] / (fitted / published), 0.0, 1.0))
 
 
 def _search(
@@ -883,6 +913,13 @@ def _search(
     runs at the nominal speed instead of the nominal run
     (:func:`cwa.compare.dynamic.dynamic_signature_mm`); the point kept is simulated at
     every speed of the traffic for the final signature, against the base runs.
+
+    Where the ``reference`` model has traffic both ways (``running_direction`` with a
+    fitted share S, :func:`fitted_reverse_share`), every run of the search, the point's
+    variant and what it is compared with alike, runs as that mix: a share 1 − S as it
+    is and S reversed. A mass at the steady arms wears the wire after each arm in the
+    running direction, so its signature on a line run both ways is not that of one
+    direction.
     """
     n_intervals = measured.shape[0]
     nominal = base_runs[len(base_runs) // 2][0]
@@ -897,6 +934,15 @@ def _search(
         residual = np.nanmean(measured[train] - fit.predicted_mm[train], axis=0)
     dx = float(np.median(np.diff(position))) if position.size > 1 else 1.0
     done = [0]
+    reverse_share = fitted_reverse_share(fit, signatures, [e.name for e in wear_terms], train)
+
+    def both_ways(runs):
+        """The runs as the reference model's traffic: a share of them reversed."""
+        if reverse_share <= 0.0:
+            return tuple(runs)
+        return tuple((r, w * (1.0 - reverse_share)) for r, w in runs) + tuple(
+            (dataclasses.replace(r, reverse=True), w * reverse_share) for r, w in runs
+        )
 
     def simulate_points(points, runs_of, reference_runs):
         """Signatures of grid points against ``reference_runs``; runs simulated first."""
@@ -938,8 +984,10 @@ def _search(
 
     def at_nominal(effect):
         def runs_of(point):
-            return effect.variant_runs(
-                nominal, float(np.interp(point[0], position, model_x)), point[1]
+            return both_ways(
+                effect.variant_runs(
+                    nominal, float(np.interp(point[0], position, model_x)), point[1]
+                )
             )
 
         return runs_of
@@ -960,7 +1008,7 @@ def _search(
         if not coarse:
             not_tried[name] = "the line can take none of its first points"
             continue
-        at_one_speed = ((nominal, 1.0),)
+        at_one_speed = both_ways(((nominal, 1.0),))
         tried = simulate_points(coarse, at_nominal(effect), at_one_speed)
         best = min(tried, key=lambda item: training_bic(name, item[1]))
         for _ in range(int(getattr(effect, "rounds", 1))):
@@ -975,13 +1023,15 @@ def _search(
 
         def every_speed(point, effect=effect):
             at = float(np.interp(point[0], position, model_x))
-            return tuple(
-                (r, w * share)
-                for s, w in base_runs
-                for r, share in effect.variant_runs(s, at, point[1])
+            return both_ways(
+                tuple(
+                    (r, w * share)
+                    for s, w in base_runs
+                    for r, share in effect.variant_runs(s, at, point[1])
+                )
             )
 
-        ((_, signature),) = simulate_points([point], every_speed, tuple(base_runs))
+        ((_, signature),) = simulate_points([point], every_speed, both_ways(base_runs))
         kept[name] = effect.describe(point)
         found[name] = signature
     return kept, found
