@@ -23,6 +23,14 @@ measurement error instead of the floor the shares are 3.55× (joule), 4.51×
 that matched the error, only joule and running_direction would meet the issue's
 premise of 3×.
 
+Both ways (``--only both_ways``, 380 s, 2026-12-15): ``steady_arm_mass`` (6 kg at every
+arm, EN 50318 line, 1300 passes a month, half reversed, the base model with
+``running_direction``) 3.3× the floor, rank 1, significant: 0.237 → 0.086 mm (−64 %),
+floor 0.077, truth 0.240 → 0.063 (−74 %), all criteria met; whole survey error/floor
+0.83 and share over the measurement error 4.03; campaigns 0.001–0.033 m off the wire.
+Nulls both ways (seeds 601–605): error/floor 0.88–1.10, campaigns within 0.022 m of the
+wire, but steady_arm_mass significant on 603, 604 and 605 (3 of 25 fits: FAIL).
+
 Measured on 2026-12-15 (2 workers, 715 s in all; 819 s in an earlier run beside other
 work), with part 3 of the noise floor on one-sided steps (:mod:`cwa.compare.scores`),
 held-out RMSE before → after adding the hidden effect, noise floor of the held-out pair,
@@ -98,7 +106,10 @@ a few points at most):
   error but not the model's miss (172 s for the five trials run both ways).
 
 Run: ``python benchmarks/bench_hidden_effects.py [--workers 2] [--null-seeds 5]
-[--only arcing,joule,removal,mass,null] [--truth-offsets] [--seeds 520,521]``.
+[--only arcing,joule,removal,mass,null,both_ways] [--truth-offsets] [--seeds 520,521]
+[--both-ways]``. ``--both-ways`` (or ``both_ways`` in ``--only``) adds the trials on a
+single-track line whose traffic runs both ways (:func:`cwa.trials.both_ways_trials`)
+and their null trials.
 ``--seeds`` reruns the chosen hidden-effect trials on other seeds (and skips the rest).
 """
 
@@ -114,6 +125,8 @@ from cwa.errors import InputError
 from cwa.trials import (
     Trial,
     TrialResult,
+    both_ways_null_trials,
+    both_ways_trials,
     mass_trial,
     null_trials,
     removal_trial,
@@ -234,6 +247,28 @@ def print_seed_sweep(trial: Trial, seeds: list[int], workers: int, model: dict) 
     sys.stdout.flush()
 
 
+def print_nulls(trials: list[Trial], workers: int, model: dict, label: str) -> None:
+    """Null trials: their floors and every candidate reported significant."""
+    total = tried = 0
+    for trial in trials:
+        result = run_trial(trial, workers, **model)
+        total += len(result.significant)
+        tried += len(result.comparison.candidates)
+        print(
+            f"{label} seed {trial.seed}: baseline RMSE {result.rmse_before_mm:.4f} mm, floor "
+            f"{result.floor_mm:.4f} mm (measurement error {result.measurement_error_mm:.4f});"
+            f" significant: {', '.join(result.significant) or 'none'}"
+            f" (of {len(result.comparison.candidates)}) | {result.seconds:.0f} s"
+        )
+        print_floor(result)
+        print_candidates(result)
+        sys.stdout.flush()
+    print(
+        f"{label}, {len(trials)} seeds: {total} significant of {tried} candidate fits "
+        f"(issue 5: at most one) {_verdict(total <= 1)}"
+    )
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--workers", type=int, default=2, help="simulation processes")
@@ -256,6 +291,12 @@ def main(argv: list[str] | None = None) -> None:
         type=int,
         default=None,
         help="speeds of the base model across its spread (default: each trial's own)",
+    )
+    parser.add_argument(
+        "--both-ways",
+        action="store_true",
+        help="also run the trials on a single-track line whose traffic runs both ways "
+        "(cwa.trials.both_ways_trials) and their null trials",
     )
     parser.add_argument(
         "--wire-profile",
@@ -300,24 +341,15 @@ def main(argv: list[str] | None = None) -> None:
             f"{result.floor_mm:.4f} | {result.seconds:.0f} s"
         )
         print_candidates(result)
-    if args.null_seeds > 0 and ((not chosen and not seeds) or "null" in chosen):
-        total = tried = 0
-        for trial in null_trials([601 + k for k in range(args.null_seeds)]):
-            result = run_trial(trial, args.workers, **model)
-            total += len(result.significant)
-            tried += len(result.comparison.candidates)
-            print(
-                f"null seed {trial.seed}: baseline RMSE {result.rmse_before_mm:.4f} mm, floor "
-                f"{result.floor_mm:.4f} mm (measurement error {result.measurement_error_mm:.4f});"
-                f" significant: {', '.join(result.significant) or 'none'}"
-                f" (of {len(result.comparison.candidates)}) | {result.seconds:.0f} s"
-            )
-            print_floor(result)
-            sys.stdout.flush()
-        print(
-            f"null, {args.null_seeds} seeds: {total} significant of {tried} candidate fits "
-            f"(issue 5: at most one) {_verdict(total <= 1)}"
-        )
+    null_seeds = [601 + k for k in range(args.null_seeds)]
+    if null_seeds and ((not chosen and not seeds) or "null" in chosen):
+        print_nulls(null_trials(null_seeds), args.workers, model, "null")
+    if args.both_ways or "both_ways" in chosen:
+        for trial in both_ways_trials():
+            print("both ways: ", end="")
+            print_hidden(run_trial(trial, args.workers, **model))
+        if null_seeds:
+            print_nulls(both_ways_null_trials(null_seeds), args.workers, model, "null both ways")
     print(f"total wall time {time.perf_counter() - start:.0f} s")
 
 

@@ -29,7 +29,9 @@ candidates reported significant; a *removal* trial hides an effect that is left 
 the candidates, and asks whether the failure list finds it and no candidate claims it.
 
 The scenarios of :func:`standard_trials` are the ones the test suite runs and
-``benchmarks/bench_hidden_effects.py`` prints.
+``benchmarks/bench_hidden_effects.py`` prints; :func:`both_ways_trials` and
+:func:`both_ways_null_trials` put the same questions on a single-track line whose
+traffic runs both ways, where the noise floor holds on heavily worn surveys too.
 """
 
 from __future__ import annotations
@@ -88,6 +90,8 @@ class Trial:
         Effects tried; None for the whole catalogue but the base model's.
     speed_count : int
         Speeds of the base model across its spread (``cwa compare --speed-count``).
+    baseline : tuple of str
+        Effects of the base model (``cwa compare --effects``).
     """
 
     hidden: str
@@ -98,6 +102,7 @@ class Trial:
     seed: int
     candidates: tuple[str, ...] | None = None
     speed_count: int = 3
+    baseline: tuple[str, ...] = ("mechanical",)
 
 
 def twin_of(truth: TruthSettings, hidden: str) -> TruthSettings:
@@ -311,7 +316,7 @@ def run_trial(
     comparison = compare_survey(
         series,
         compare_case(trial, speed_count, wire_profile),
-        ["mechanical"],
+        list(trial.baseline),
         candidates=trial.candidates,
         max_workers=workers,
     )
@@ -505,6 +510,54 @@ def standard_trials() -> list[Trial]:
     return [
         Trial(hidden, preset, truth, twin_of(truth, hidden), base_spread, seed, None, count)
         for hidden, preset, truth, base_spread, seed, count in cases
+    ]
+
+
+#: The base model of a line whose traffic runs both ways: the direction share fitted.
+BOTH_WAYS_BASELINE = ("mechanical", "running_direction")
+#: Share of a single-track line's passes running toward decreasing position [-].
+BOTH_WAYS_SHARE = 0.5
+
+
+def both_ways_trials() -> list[Trial]:
+    """Hidden-effect trials on a single-track line, half of its traffic running each way.
+
+    The truth runs half of its passes reversed (at speeds drawn on their own, as
+    :mod:`cwa.synth` does) and the base model has ``running_direction``
+    (:data:`BOTH_WAYS_BASELINE`), its share fitted; a searched candidate then runs its
+    variants both ways at that share (:func:`cwa.compare.run.fitted_reverse_share`).
+    Traffic both ways wears the pattern in place instead of moving it downstream, so
+    the alignment keeps to the wire and the survey's own noise floor is what its
+    measurement error is, even where the wear is heavy.
+
+    * ``steady_arm_mass``: the EN 50318 line at 300 ± 3 km/h, 500 A, 6 kg at every
+      steady arm as in :func:`standard_trials`, 1300 passes a month (the share of the
+      hidden mass is 2.5× the floor at 800 passes, 3.0× at 1100).
+    """
+    truth = TruthSettings(
+        **{**EN50318_BASE, "passes_per_month": 1300.0},
+        steady_arm_mass_kg=6.0,
+        reverse_share=BOTH_WAYS_SHARE,
+    )
+    return [
+        Trial(
+            "steady_arm_mass",
+            "en50318-2002",
+            truth,
+            twin_of(truth, "steady_arm_mass"),
+            BASE_SPREAD_KMH,
+            506,
+            baseline=BOTH_WAYS_BASELINE,
+        )
+    ]
+
+
+def both_ways_null_trials(seeds: Sequence[int]) -> list[Trial]:
+    """Truth = the base model on the Dutch line (:data:`DUTCH_BASE`), half run reversed."""
+    truth = TruthSettings(**DUTCH_BASE, reverse_share=BOTH_WAYS_SHARE)
+    return [
+        Trial("", "dutch-1.5kv", truth, None, BASE_SPREAD_KMH, seed, baseline=BOTH_WAYS_BASELINE)
+        for seed in seeds
     ]
 
 

@@ -18,7 +18,10 @@ heavily worn surveys the measurement error is 0.83–3.2× the floor, more than 
 all but two (the worn pattern moving along the wire; see
 ``test_what_the_floor_misses_on_heavy_wear_is_the_worn_pattern_moving``): against the
 measurement error itself the shares are 3.55× (joule) and 4.51× (running_direction),
-but 2.04× (arcing), 2.64× (steady_arm_mass) and 2.84× (presag).
+but 2.04× (arcing), 2.64× (steady_arm_mass) and 2.84× (presag). On a single-track
+line whose traffic runs both ways the pattern does not move, the floor is the
+measurement error, and a steady-arm mass meets every criterion against it
+(tests/test_hidden_effects_both_ways.py).
 
 The issue asks for arcing, joule, running_direction and two dynamic effects of our
 choice: ``steady_arm_mass`` and ``presag``. All five meet every criterion. ``presag``

@@ -110,6 +110,16 @@ ratio from 1.49–1.55 to 0.94–0.97, but puts the floor of its held-out pair a
 the error there: 17–35 pit bins a campaign, of 1–2 mm RMS excess, are too few for one
 survey's error to sit near the expectation, so it is not part of the floor.
 
+Traffic both ways wears the pattern in place (the force rises after a worn spot in
+each running direction, so the spot deepens on both sides): on the trial surveys of a
+single-track line, half of the passes reversed and the model given
+``running_direction`` (:func:`cwa.trials.both_ways_trials`), the campaigns sit within
+0.035 m of the wire and the whole survey's actual error is 0.83–1.10× this floor on six
+surveys at up to 0.7 mm a year, asserted in tests/test_hidden_effects_both_ways.py. A
+single pair can be further off (0.70–1.39×), above all where part 3's assumed offset
+uncertainty of 0.05 m exceeds the alignment's actual error (0.001–0.033 m on the
+steady-arm survey, whose pairs are all within 20 % with 0.025 m).
+
 **What the floor misses, measured.** The offset the alignment gives a campaign because
 of the loss alone can be computed (:func:`cwa.analysis.alignment.loss_induced_shift_m`):
 given the noise-free loss of a trial survey it is where the alignment left the

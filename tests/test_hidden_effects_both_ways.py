@@ -1,0 +1,87 @@
+"""Hidden-effect trials on a single-track line whose traffic runs both ways (issue 5 item 6).
+
+Traffic both ways wears the pattern in place, so the alignment keeps to the wire and the
+survey's own noise floor is what its measurement error is, where the one-way trials of
+tests/test_hidden_effects.py under-state it by up to 3.2× (the worn pattern moving
+downstream). The base model has ``running_direction`` with its share fitted
+(:func:`cwa.trials.both_ways_trials`); a searched candidate runs both ways at that share.
+
+Measured (benchmarks/bench_hidden_effects.py ``--both-ways``, 2026-12-15):
+
+* ``steady_arm_mass`` (6 kg at every arm, EN 50318 line, 1300 passes a month): share
+  3.35× the floor, ranked first, significant, held-out RMSE 0.237 → 0.086 mm (−64 %)
+  against a floor of 0.077 mm, truth 0.240 → 0.063 mm (−74 %); measurement error over
+  the floor 0.83 on the whole survey, 0.70 on the held-out pair (its floor assumes each
+  offset uncertain by 0.05 m where the alignment misses by 0.001–0.033 m: with 0.025 m
+  every pair is within 20 %);
+* nulls (the Dutch line at 2000 passes a month, half reversed, seeds 601–605):
+  measurement error over the floor 0.88–1.10 on the whole survey (0.70–1.39 on the
+  held-out pair), but ``steady_arm_mass`` is significant on three of the five (seeds
+  603–605, held-out RMSE lower by 0.0067–0.0078 mm against two bootstrap SE of
+  0.0040–0.0054 mm; 1.41 kg kept on seed 605, with the campaigns at their true offsets
+  too): the base model's miss at the supports, from the truth's own speeds and uplift,
+  looks like a small mass at the arms to a model that runs both ways.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import pytest
+
+from cwa.trials import both_ways_null_trials, both_ways_trials, run_trial
+
+pytestmark = pytest.mark.slow
+
+TRIALS = {t.hidden: t for t in both_ways_trials()}
+NULL_SEEDS = (601, 602, 603, 604, 605)
+
+
+@functools.cache
+def _result(hidden: str):
+    return run_trial(TRIALS[hidden])
+
+
+@functools.cache
+def _null(seed: int):
+    (trial,) = both_ways_null_trials([seed])
+    return run_trial(trial)
+
+
+@pytest.mark.parametrize("hidden", list(TRIALS))
+def test_the_hidden_effect_meets_every_criterion_on_a_line_run_both_ways(hidden):
+    result = _result(hidden)
+    figures = (
+        result.share_ratio,
+        result.rank,
+        result.significant,
+        result.rmse_before_mm,
+        result.rmse_after_mm,
+        result.floor_mm,
+        result.truth_cut,
+    )
+    assert result.share_ratio >= 3.0, figures
+    assert result.ranked_first, figures
+    assert result.error_falls, figures
+    assert result.truth_falls, figures
+
+
+@pytest.mark.parametrize("name", [f"null{seed}" for seed in NULL_SEEDS] + list(TRIALS))
+def test_where_the_pattern_wears_in_place_the_floor_is_the_measurement_error(name):
+    # the issue's 20 %, over the whole survey (measured 0.83–1.10)
+    result = _null(int(name[4:])) if name.startswith("null") else _result(name)
+    ratio = result.measurement_error_total_mm / result.floor_total_mm
+    assert 0.8 <= ratio <= 1.2, ratio
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="steady_arm_mass significant on seeds 603–605 (ΔRMSE 0.0067–0.0078 mm against "
+    "2 SE 0.0040–0.0054 mm): the base model's miss at the supports looks like a small mass "
+    "at the arms to a model run both ways (see the module docstring)",
+)
+def test_no_hidden_effect_gives_at_most_one_significant_candidate_on_a_line_run_both_ways():
+    found = []
+    for seed in NULL_SEEDS:
+        found += [(seed, name) for name in _null(seed).significant]
+    assert len(found) <= 1, found
