@@ -23,13 +23,14 @@ measurement error instead of the floor the shares are 3.55× (joule), 4.51×
 that matched the error, only joule and running_direction would meet the issue's
 premise of 3×.
 
-Both ways (``--only both_ways``, 380 s, 2026-12-15): ``steady_arm_mass`` (6 kg at every
-arm, EN 50318 line, 1300 passes a month, half reversed, the base model with
-``running_direction``) 3.3× the floor, rank 1, significant: 0.237 → 0.086 mm (−64 %),
-floor 0.077, truth 0.240 → 0.063 (−74 %), all criteria met; whole survey error/floor
-0.83 and share over the measurement error 4.03; campaigns 0.001–0.033 m off the wire.
-Nulls both ways (seeds 601–605): error/floor 0.88–1.10, campaigns within 0.022 m of the
-wire, but steady_arm_mass significant on 603, 604 and 605 (3 of 25 fits: FAIL).
+Both ways (``--only both_ways``, 507 s, 2026-12-15; five model speeds):
+``steady_arm_mass`` (6 kg at every arm, EN 50318 line, 1300 passes a month, half
+reversed, the base model with ``running_direction``) 3.3× the floor, rank 1,
+significant: 0.238 → 0.086 mm (−64 %), floor 0.077, truth 0.241 → 0.061 (−75 %), all
+criteria met; whole survey error/floor 0.83 and share over the measurement error 4.03;
+campaigns 0.001–0.033 m off the wire. Nulls both ways (seeds 601–605): error/floor
+0.88–1.10, campaigns within 0.022 m of the wire, 0 significant of 25 fits (with three
+model speeds steady_arm_mass was significant on 603, 604 and 605).
 
 Measured on 2026-12-15 (2 workers, 715 s in all; 819 s in an earlier run beside other
 work), with part 3 of the noise floor on one-sided steps (:mod:`cwa.compare.scores`),

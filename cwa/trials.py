@@ -517,6 +517,13 @@ def standard_trials() -> list[Trial]:
 BOTH_WAYS_BASELINE = ("mechanical", "running_direction")
 #: Share of a single-track line's passes running toward decreasing position [-].
 BOTH_WAYS_SHARE = 0.5
+#: Speeds of the base model across its spread on a line run both ways. The truth's
+#: reversed passes run at speeds drawn on their own, six speeds in all; three model
+#: speeds leave a force pattern at the supports that a small mass at the arms absorbs
+#: (steady_arm_mass significant on null seeds 603–605, held-out RMSE lower by
+#: 0.0067–0.0078 mm against two bootstrap SE of 0.0040–0.0054 mm), five leave none
+#: significant (0.0007–0.0017 mm against 0.0030–0.0051 mm on the same seeds).
+BOTH_WAYS_SPEED_COUNT = 5
 
 
 def both_ways_trials() -> list[Trial]:
@@ -524,8 +531,9 @@ def both_ways_trials() -> list[Trial]:
 
     The truth runs half of its passes reversed (at speeds drawn on their own, as
     :mod:`cwa.synth` does) and the base model has ``running_direction``
-    (:data:`BOTH_WAYS_BASELINE`), its share fitted; a searched candidate then runs its
-    variants both ways at that share (:func:`cwa.compare.run.fitted_reverse_share`).
+    (:data:`BOTH_WAYS_BASELINE`), its share fitted, at five speeds across its spread
+    (:data:`BOTH_WAYS_SPEED_COUNT`); a searched candidate then runs its variants both
+    ways at that share (:func:`cwa.compare.run.fitted_reverse_share`).
     Traffic both ways wears the pattern in place instead of moving it downstream, so
     the alignment keeps to the wire and the survey's own noise floor is what its
     measurement error is, even where the wear is heavy.
@@ -547,6 +555,7 @@ def both_ways_trials() -> list[Trial]:
             twin_of(truth, "steady_arm_mass"),
             BASE_SPREAD_KMH,
             506,
+            speed_count=BOTH_WAYS_SPEED_COUNT,
             baseline=BOTH_WAYS_BASELINE,
         )
     ]
@@ -556,7 +565,16 @@ def both_ways_null_trials(seeds: Sequence[int]) -> list[Trial]:
     """Truth = the base model on the Dutch line (:data:`DUTCH_BASE`), half run reversed."""
     truth = TruthSettings(**DUTCH_BASE, reverse_share=BOTH_WAYS_SHARE)
     return [
-        Trial("", "dutch-1.5kv", truth, None, BASE_SPREAD_KMH, seed, baseline=BOTH_WAYS_BASELINE)
+        Trial(
+            "",
+            "dutch-1.5kv",
+            truth,
+            None,
+            BASE_SPREAD_KMH,
+            seed,
+            speed_count=BOTH_WAYS_SPEED_COUNT,
+            baseline=BOTH_WAYS_BASELINE,
+        )
         for seed in seeds
     ]
 

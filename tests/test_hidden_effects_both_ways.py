@@ -6,21 +6,21 @@ tests/test_hidden_effects.py under-state it by up to 3.2× (the worn pattern mov
 downstream). The base model has ``running_direction`` with its share fitted
 (:func:`cwa.trials.both_ways_trials`); a searched candidate runs both ways at that share.
 
-Measured (benchmarks/bench_hidden_effects.py ``--both-ways``, 2026-12-15):
+Measured (benchmarks/bench_hidden_effects.py ``--only both_ways``, 507 s, 2026-12-15;
+the base model at five speeds, :data:`cwa.trials.BOTH_WAYS_SPEED_COUNT`):
 
 * ``steady_arm_mass`` (6 kg at every arm, EN 50318 line, 1300 passes a month): share
-  3.35× the floor, ranked first, significant, held-out RMSE 0.237 → 0.086 mm (−64 %)
-  against a floor of 0.077 mm, truth 0.240 → 0.063 mm (−74 %); measurement error over
-  the floor 0.83 on the whole survey, 0.70 on the held-out pair (its floor assumes each
-  offset uncertain by 0.05 m where the alignment misses by 0.001–0.033 m: with 0.025 m
-  every pair is within 20 %);
+  3.3× the floor (4.0× the measurement error), ranked first, significant, held-out
+  RMSE 0.238 → 0.086 mm (−64 %) against a floor of 0.077 mm, truth 0.241 → 0.061 mm
+  (−75 %); measurement error over the floor 0.83 on the whole survey, 0.70 on the
+  held-out pair (its floor assumes each offset uncertain by 0.05 m where the alignment
+  misses by 0.001–0.033 m: with 0.025 m every pair is within 20 %);
 * nulls (the Dutch line at 2000 passes a month, half reversed, seeds 601–605):
   measurement error over the floor 0.88–1.10 on the whole survey (0.70–1.39 on the
-  held-out pair), but ``steady_arm_mass`` is significant on three of the five (seeds
-  603–605, held-out RMSE lower by 0.0067–0.0078 mm against two bootstrap SE of
-  0.0040–0.0054 mm; 1.41 kg kept on seed 605, with the campaigns at their true offsets
-  too): the base model's miss at the supports, from the truth's own speeds and uplift,
-  looks like a small mass at the arms to a model that runs both ways.
+  held-out pair), campaigns within 0.022 m of the wire, no candidate significant in 25
+  fits. With three model speeds ``steady_arm_mass`` was significant on three of them
+  (seeds 603–605): the model's miss at the supports of a spread that six truth speeds
+  fill looked like a small mass at the arms.
 """
 
 from __future__ import annotations
@@ -74,12 +74,6 @@ def test_where_the_pattern_wears_in_place_the_floor_is_the_measurement_error(nam
     assert 0.8 <= ratio <= 1.2, ratio
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="steady_arm_mass significant on seeds 603–605 (ΔRMSE 0.0067–0.0078 mm against "
-    "2 SE 0.0040–0.0054 mm): the base model's miss at the supports looks like a small mass "
-    "at the arms to a model run both ways (see the module docstring)",
-)
 def test_no_hidden_effect_gives_at_most_one_significant_candidate_on_a_line_run_both_ways():
     found = []
     for seed in NULL_SEEDS:
