@@ -919,7 +919,8 @@ def _search(
     variant and what it is compared with alike, runs as that mix: a share 1 − S as it
     is and S reversed. A mass at the steady arms wears the wire after each arm in the
     running direction, so its signature on a line run both ways is not that of one
-    direction.
+    direction. The dynamic candidates that are not searched (``speed_spread``,
+    ``second_pantograph``) are signed before any fit, on the base runs as they are.
     """
     n_intervals = measured.shape[0]
     nominal = base_runs[len(base_runs) // 2][0]
