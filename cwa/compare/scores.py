@@ -65,110 +65,30 @@ every pair of 36 surveys tried (six seeds × six sets of campaign offsets; a sub
 tests/test_compare_scores.py); rounding alone would give
 0.1/√6 ≈ 0.041 mm for two unresampled campaigns.
 
-**Where it falls short.** Under heavy wear the worn pattern itself moves along the wire
-from year to year (a worn spot raises the force just after it, so it grows downstream),
-and the correlation alignment follows the pattern, not the wire. Nothing in the
-thickness alone tells that movement from a position offset of the campaign (the
-pattern moves as one: aligned on texture of 3, 7.5, 15 or 40 m, or on either half of
-the line alone, the campaigns of the trial surveys agree within 0.07 m while their
-true offset error is 0.1–0.5 m; correlated on wavelengths above 5 m only, where the
-catenary's own pattern of droppers and spans is fixed to the wire, the offset errors
-halve on a null trial, seed 605, from 0.085/0.153/0.195 to 0.050/0.073/0.083 m, and on
-the speed-spread trial, but grow on the steady-arm trial, from 0.09–0.21 to 0.14–0.25 m,
-whose worn spots at the arms move with the pattern; and that band alone costs precision
-on lightly worn surveys, 0.021 against 0.016 m RMS on twelve example surveys; correlated
-on the profile's falling or rising steps alone, on the idea that a worn spot grows on
-its downstream side while one of its edges stays put, the offset errors do not shrink
-on null trials 601 and 605, 0.08–0.27 m on falling and 0.08–0.22 m on rising steps
-against 0.08–0.20 m; rising steps lower them on the steady-arm and pre-sag trials,
-from 0.09–0.25 to 0.05–0.17 m, but raise them on the line run both ways, from
-0.001–0.033 to 0.06–0.13 m, so neither edge is fixed to the wire), so the
-floor does not include it: on the heavily
-worn hidden-effect surveys (:mod:`cwa.trials`, the pattern moving up to 0.2 m a year)
-the actual error is up to 4.0× the floor of a pair, and 1.25–1.74× the whole survey's
-floor on five null trials (seeds 601–605; 1.40–2.07× with a central gradient in part 3).
-How heavy is heavy: on the null trials' line (one-way mechanical wear, seed 601) with
-the traffic varied, the whole survey's actual error over its floor is 1.02 at a mean loss
-of 0.17 mm a year, 1.09 at 0.27, 1.16 at 0.44, 1.26 at 0.59 and 1.45 at 0.73 (the trials'
-2000 passes a month); seeds 602 and 603 give 0.97 at 0.29 and 1.09 at ≈ 0.45 mm a year.
-The campaigns' true offset error grows with the wear itself, by ≈ 0.085 m per mm of mean
-loss since the reference campaign on all eight surveys; the bundled example wears
-0.09 mm a year. That rate is the null line's, not a constant to put in part 3: on the
-one-way trial surveys of other mechanisms it is 0.26–0.34 m per mm (steady-arm
-masses), 0.29–0.44 (a speed spread) and 0.35–0.47 (pre-sag); with 0.085 m per mm of
-each pair's mean loss as a further misalignment the whole-survey ratios of nulls 601
-and 605 come to 1.13 and 1.22, those of the three trials stay at 1.24–1.80. Nor does a smaller
-assumed uncertainty help where the pattern moves: with 0.025 m instead of 0.05 m the
-ratio of null 605 rises from 1.74 to 2.18 (and that of the steady-arm survey of a line
-run both ways falls into place, 0.83 → 1.04). The comparison notes the pairs whose
-floor with the alignment check below is more than 20 % above their own
-(:func:`cwa.compare.alignment_check.checked_floor_notes`).
-The comparison estimates the movement from the base model's forecast
-(:func:`cwa.compare.alignment_check.forecast_alignment_check`, passed here as
-``relative_shift_m``) and reports that floor beside this one. Where the base model is
-the truth's (the null trials, seeds 601–605) the whole survey's actual error is
-0.99–1.45× that floor (1.25–1.74× its own): the forecasts find 0.2–1.4 times the first
-campaign's offset error, which the later ones inherit. Where the base model misses the
-hidden effect its forecast is biased and that floor may over-estimate: actual/floor 1.05
-with a second pantograph hidden and 1.14 with a speed spread (3.2× and 2.0× their own;
-the forecasts find the campaigns' offset errors of up to 0.50 m within 0.07 m), but 0.73
-with reversed traffic (which the base model forecasts moving although it does not),
-0.71 with steady-arm masses and 0.56 with a concentrated mass. That is why it is not the
-floor the comparison is judged against. Arc pits narrower than a bin are the other case:
-the curvature model of part 2 misses most of their resampling error (1.5–2.1× on the
-survey of the arcing trial on a straight wire; 1.1–1.8× on the irregular line it now
-runs on). A top-hat model of each pit bin in its place (the pit's width from the bin
-minimum, as :mod:`cwa.compare.wire_profile` builds it, its position uniform in the bin,
-the two campaigns' pits matched where their bins overlap) brings that survey's whole
-ratio from 1.49–1.55 to 0.94–0.97, but puts the floor of its held-out pair at 1.4–1.6×
-the error there: 17–35 pit bins a campaign, of 1–2 mm RMS excess, are too few for one
-survey's error to sit near the expectation, so it is not part of the floor.
+**Where it holds and where not** (measured on synthetic surveys, whose actual error is
+known; the figures, and every lead measured and left out, are in docs/noise-floor.md):
 
-Traffic both ways wears the pattern in place (the force rises after a worn spot in
-each running direction, so the spot deepens on both sides): on the trial surveys of a
-single-track line, half of the passes reversed and the model given
-``running_direction`` (:func:`cwa.trials.both_ways_trials`), the campaigns sit within
-0.035 m of the wire and the whole survey's actual error is 0.83–1.10× this floor on six
-surveys at up to 0.7 mm a year, asserted in tests/test_hidden_effects_both_ways.py. A
-single pair can be further off (0.70–1.39×), above all where part 3's assumed offset
-uncertainty of 0.05 m exceeds the alignment's actual error (0.001–0.033 m on the
-steady-arm survey, whose pairs are all within 20 % with 0.025 m); on the pre-sag
-survey of such a line (0.47 mm a year, campaigns within 0.025 m of the wire) the floor
-over-states the whole survey's error, 0.69× (0.85× with 0.025 m).
-
-**What the floor misses, measured.** The offset the alignment gives a campaign because
-of the loss alone can be computed (:func:`cwa.analysis.alignment.loss_induced_shift_m`):
-given the noise-free loss of a trial survey it is where the alignment left the
-campaigns, within 0.01 m on the five null trials and 0.026 m on all fourteen trial
-surveys (offsets of up to 0.50 m), and with those offsets in part 3
-(``relative_shift_m``) this floor matches the whole survey's actual error to 0.83–1.17×
-on all of them but the arcing trial's (1.55×, its pits above; figures printed by
-``benchmarks/bench_hidden_effects.py``, asserted in tests/test_hidden_effects.py). So
-the formula is right; what it lacks on a real survey is the noise-free loss. A model's
-loss will not do yet: the movement comes from the loss's structure at the scale of a
-bin (the truth's loss smoothed over three bins moves the alignment a third to a half
-as far), which the base model's fitted loss carries only in part (correlation
-0.78–0.85 with the truth's on seeds 601 and 605, moving the alignment 0.3–0.7 times as
-far). What it lacks is the sub-bin shape of the wire it is simulated on, measured on
-null seed 605 with the campaigns at their true offsets (the base model's mechanical
-loss of each interval scaled to the measured mean; the truth's loss moves the
-campaigns 0.086, 0.152 and 0.200 m): on the measured campaigns as
-:mod:`cwa.compare.wire_profile` builds them the forecast moves them 0.023, 0.053 and
-0.091 m (correlation with the truth's loss 0.81–0.83); on the truth's noise-free bin
-averages, or its bin averages and minima, the same (0.021–0.096 m), so neither the
-coach's noise nor the rounding is the cause; counting the wear on 0.1 m instead of
-0.5 m bins changes nothing (0.019–0.082 m); on the truth's own 0.1 m wire 0.052, 0.115
-and 0.170 m (correlation 0.87–0.89). A wire given the sub-bin shape of the model's own
-forecast, nudged smoothly to each campaign's bin averages, after a one-year spin-up on
-the first campaign, gets 0.059, 0.111 and 0.155 m (correlation 0.87–0.88, RMSE against
-the truth's loss 8–11 % lower); on the steady-arm and pre-sag trials, whose base model
-misses the hidden effect, it changes nothing (correlation 0.29–0.39 either way). In the
-full comparison (fitted, scored on the held-out interval) that wire lowers the RMSE
-against the truth by 14 % on seed 605 (0.126 → 0.109 mm) but raises it against the
-measurement (0.167 → 0.184 mm, the measured loss carrying the alignment's error), and
-changes neither on seed 601 (0.097 → 0.099 and 0.146 → 0.146 mm), nor the alignment
-check's floor (actual error over it 1.45 → 1.37 and 1.21 → 1.21). So that lead is not
-built into the comparison.
+* Within 20 % on the bundled example surveys, on lines whose traffic runs both ways
+  even at 0.7 mm a year (0.83–1.10 on six surveys, tests/test_hidden_effects_both_ways.py),
+  and on one-way lines up to ≈ 0.45 mm a year.
+* Under heavy one-way wear the worn pattern moves downstream from year to year (a worn
+  spot raises the force just after it) and the correlation alignment follows the
+  pattern, not the wire; nothing in the thickness alone tells that movement from a
+  campaign offset, so the floor under-states: 1.25–1.74× on five null trials at
+  0.73 mm a year. With the offsets the noise-free loss alone causes
+  (:func:`cwa.analysis.alignment.loss_induced_shift_m`, passed as
+  ``relative_shift_m``) it matches again (0.83–1.17× on thirteen of fourteen trial
+  surveys, the arcing one's pits below aside), so the formula is right and what a real
+  survey lacks is the noise-free loss. The comparison reports a second floor with the
+  base model's forecast of the movement
+  (:func:`cwa.compare.alignment_check.forecast_alignment_check`) and notes the pairs it
+  raises by more than 20 % (:func:`cwa.compare.alignment_check.checked_floor_notes`).
+* Arc pits narrower than a bin carry resampling error the curvature of part 2 misses
+  (1.5× on the arcing trial's survey).
+* Where heavy wear stays in place the floor can over-state (0.69 on the pre-sag survey
+  of a line run both ways): bin-scale wear that does not grow steadily raises the white
+  estimate, and the assumed offset uncertainty (:data:`SHIFT_UNCERTAINTY_BINS`)
+  exceeds the alignment's actual error there.
 """
 
 from __future__ import annotations
