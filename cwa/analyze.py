@@ -56,6 +56,10 @@ class AnalysisSettings:
         Campaign whose grid the others are aligned to (default: the first).
     max_shift_m : float
         Largest alignment offset searched [m].
+    campaign_offsets_m : dict of int to float or None
+        Known offsets [m] of some campaigns (e.g. from support positions the measuring
+        car logged), added to their reported positions instead of estimated offsets
+        (:func:`cwa.analysis.alignment.align_series`); None = all estimated.
     max_gap_m : float
         Longest gap [m] spectral methods may bridge.
     """
@@ -69,6 +73,7 @@ class AnalysisSettings:
     reference_year: int | None = None
     max_shift_m: float = DEFAULT_MAX_SHIFT_M
     max_gap_m: float = DEFAULT_MAX_GAP_M
+    campaign_offsets_m: dict[int, float] | None = None
 
     def resolved_threshold_mm(self) -> float:
         if self.threshold_mm is not None:
@@ -212,7 +217,12 @@ def _analyze_part(
     with warnings.catch_warnings():
         # Empty slices of all-NaN columns are reported through the findings instead.
         warnings.simplefilter("ignore", RuntimeWarning)
-        (series,) = align_survey(part, settings.reference_year, settings.max_shift_m)
+        (series,) = align_survey(
+            part,
+            settings.reference_year,
+            settings.max_shift_m,
+            known_shift_m=settings.campaign_offsets_m,
+        )
         findings = analyze_series(series, kinds, settings)
     if not keep_scalograms:
         # Only figures need the full scalogram arrays (tens of MB per series); the
@@ -303,6 +313,7 @@ def findings_to_dict(findings: list[SeriesFindings], settings: AnalysisSettings)
                     "reference_year": int(a.reference_year),
                     "shift_m": {str(y): _num(s, 4) for y, s in a.shift_m.items()},
                     "correlation": {str(y): _num(c, 4) for y, c in a.correlation.items()},
+                    "given_years": [int(y) for y in a.given_years],
                 },
                 "missing_bins": gaps,
                 "yearly": [
@@ -352,6 +363,11 @@ def findings_to_dict(findings: list[SeriesFindings], settings: AnalysisSettings)
             "span_m": settings.span_m,
             "dropper_spacing_m": settings.dropper_spacing_m,
             "max_gap_m": settings.max_gap_m,
+            "campaign_offsets_m": (
+                None
+                if settings.campaign_offsets_m is None
+                else {str(y): v for y, v in sorted(settings.campaign_offsets_m.items())}
+            ),
         },
         "sections": sections,
     }

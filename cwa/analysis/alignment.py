@@ -55,6 +55,9 @@ class AlignedSeries:
     reference_year : int
     sampling_interval_m : float
         Bin length [m].
+    given_years : tuple of int
+        Campaigns placed with a known offset instead of an estimated one (see
+        ``known_shift_m`` of :func:`align_series`).
     reported : dict of int to (ndarray, ndarray, ndarray)
         Each campaign's own bins as measured: positions moved onto the reference
         coordinates (reported + shift) [m], average and minimum thickness [mm]. Yearly
@@ -73,6 +76,7 @@ class AlignedSeries:
     reference_year: int
     sampling_interval_m: float
     reported: dict = field(default_factory=dict, repr=False)
+    given_years: tuple[int, ...] = ()
 
     def thickness(self, kind: str) -> np.ndarray:
         """The (n_years, n_bins) array of ``kind`` ``"avg"`` or ``"min"`` [mm]."""
@@ -337,6 +341,7 @@ def align_series(
         correlation={int(y): float(c) for y, c in corr.items()},
         reference_year=ref_year,
         sampling_interval_m=dx,
+        given_years=tuple(sorted(known)),
         reported={
             int(y): (
                 positions_by_year[int(y)] + shift[int(y)],

@@ -8,6 +8,11 @@ import sys
 import time
 from pathlib import Path
 
+from cwa.commands._offsets import (
+    add_campaign_offset_argument,
+    check_campaign_offsets,
+    parse_campaign_offsets,
+)
 from cwa.errors import InputError
 
 HELP = "Analyse a thickness survey: statistics, wear rates, spectra, irregularities."
@@ -69,6 +74,7 @@ def add_arguments(p) -> None:
         default=min(2, os.cpu_count() or 1),
         help="processes analysing series in parallel (default: up to 2)",
     )
+    add_campaign_offset_argument(p)
     p.add_argument("--quiet", action="store_true", help="no summary on the terminal")
 
 
@@ -107,6 +113,7 @@ def analysis_settings_from_args(args):
         span_m=span_m,
         dropper_spacing_m=dropper_m,
         reference_year=args.reference_year,
+        campaign_offsets_m=parse_campaign_offsets(args.campaign_offset),
     )
 
 
@@ -126,6 +133,9 @@ def run(args) -> int:
     if args.reference_year is not None and args.reference_year not in set(survey["year"]):
         years = ", ".join(str(y) for y in sorted(set(survey["year"])))
         raise InputError(f"--reference-year {args.reference_year}: not in the survey ({years})")
+    check_campaign_offsets(
+        settings.campaign_offsets_m, set(int(y) for y in survey["year"]), args.reference_year
+    )
 
     progress = _progress(survey, args.quiet)
     try:

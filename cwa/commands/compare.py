@@ -2,7 +2,8 @@
 
 Writes into ``--out``: ``diagnosis.json`` (baseline, noise floor, ranked candidates,
 failures in survey metres, binarisation overlap per year pair, the error ladder,
-residual statistics by location class, residual PSD peaks and correlations),
+residual statistics by location class, residual PSD peaks and correlations, where
+each campaign was placed: ``alignment``),
 ``residual.csv`` (the held-out interval bin by bin: measured, predicted, residual,
 simulated force, contact loss and current, and every effect's signature),
 ``ladder.csv``, the figures ``residual_along_line.png``, ``error_ladder.png`` and
@@ -27,6 +28,11 @@ from cwa.commands._case import (
     load_case,
     mesh_settings,
     traffic_speeds,
+)
+from cwa.commands._offsets import (
+    add_campaign_offset_argument,
+    check_campaign_offsets,
+    parse_campaign_offsets,
 )
 from cwa.commands._progress import simulation_progress
 from cwa.errors import InputError
@@ -96,6 +102,7 @@ def add_arguments(p) -> None:
         default=min(2, os.cpu_count() or 1),
         help="processes running the simulations in parallel",
     )
+    add_campaign_offset_argument(p)
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument(
         "--quiet", action="store_true", help="no progress, warnings or summary on the terminal"
@@ -124,7 +131,10 @@ def _series(args):
     from cwa.analysis.alignment import align_survey
     from cwa.survey import read_survey
 
-    aligned = align_survey(read_survey(args.survey))
+    survey = read_survey(args.survey)
+    offsets = parse_campaign_offsets(args.campaign_offset)
+    check_campaign_offsets(offsets, set(int(y) for y in survey["year"]), None)
+    aligned = align_survey(survey, known_shift_m=offsets)
     chosen = [
         s
         for s in aligned
@@ -247,6 +257,12 @@ def run(args) -> int:
     }
     with output_folder(args.out, "compare", inputs, parameters) as folder:
         diagnosis = diagnosis_dict(comparison)
+        # where each campaign was placed, and whether the user gave that offset
+        diagnosis["alignment"] = {
+            "reference_year": int(series.reference_year),
+            "shift_m": {str(y): float(s) for y, s in series.shift_m.items()},
+            "given_years": [int(y) for y in series.given_years],
+        }
         (folder / "diagnosis.json").write_text(json.dumps(diagnosis, indent=2) + "\n")
         _residual_table(comparison).to_csv(
             folder / "residual.csv", index=False, float_format=CSV_FLOAT_FORMAT

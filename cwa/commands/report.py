@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import datetime as dt
 import sys
 import time
 from pathlib import Path
 
+from cwa.commands._offsets import add_campaign_offset_argument, check_campaign_offsets
 from cwa.errors import InputError
 
 HELP = "Write the yearly report (report.html and report.pdf) of a thickness survey."
@@ -46,6 +48,7 @@ def add_arguments(p) -> None:
     p.add_argument(
         "--reference-year", type=int, default=None, help="campaign the others are aligned to"
     )
+    add_campaign_offset_argument(p)
     p.add_argument(
         "--figures",
         type=int,
@@ -196,6 +199,12 @@ def run(args) -> int:
         raise InputError(
             f"--reference-year {args.reference_year}: not among the campaigns up to {year} ({used})"
         )
+    # offsets are checked against the whole file, so that one set of them serves the
+    # reports of every year; those of later campaigns are not used
+    check_campaign_offsets(settings.campaign_offsets_m, set(all_years), args.reference_year)
+    if settings.campaign_offsets_m:
+        used_offsets = {y: v for y, v in settings.campaign_offsets_m.items() if y <= year}
+        settings = dataclasses.replace(settings, campaign_offsets_m=used_offsets or None)
     out_dir = args.out or Path("reports") / args.survey.stem / f"report-{year}"
     check_writable(out_dir, [args.survey])
 

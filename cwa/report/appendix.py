@@ -12,7 +12,20 @@ from cwa.report.document import Paragraph, ReportInput, Section, Table, series_n
 
 SOFTWARE = ("cwa", "numpy", "scipy", "pandas", "statsmodels", "PyWavelets", "matplotlib", "numba")
 # What an analysis setting left at None means.
-_UNSET = {"threshold_mm": "from the wire type", "reference_year": "the first campaign"}
+_UNSET = {
+    "threshold_mm": "from the wire type",
+    "reference_year": "the first campaign",
+    "campaign_offsets_m": "all estimated by cross-correlation",
+}
+
+
+def _setting(name: str, value) -> str:
+    """A parameter as the appendix prints it."""
+    if value is None:
+        return _UNSET.get(name, "not given")
+    if name == "campaign_offsets_m":
+        return "given: " + ", ".join(f"{y} {v:+.3f} m" for y, v in sorted(value.items()))
+    return str(value)
 
 
 def _versions() -> list[list[str]]:
@@ -80,10 +93,7 @@ def appendix_section(
             )
         )
     det = DetectionSettings()
-    params = [
-        [k, _UNSET.get(k, "not given") if v is None else str(v)]
-        for k, v in dataclasses.asdict(settings).items()
-    ]
+    params = [[k, _setting(k, v)] for k, v in dataclasses.asdict(settings).items()]
     params.insert(1, ["threshold used [mm]", f"{settings.resolved_threshold_mm():.2f}"])
     params += [[f"irregularity {k}", str(v)] for k, v in dataclasses.asdict(det).items()]
     params += [

@@ -1,0 +1,87 @@
+"""``--campaign-offset YEAR:M``: campaign offsets the user knows, for analyze, report and compare.
+
+Not a sub-command. Campaign positions come from GPS, so each campaign's offset is
+normally estimated by correlating its profile with the reference campaign's
+(:mod:`cwa.analysis.alignment`). Where an offset is known instead, say from the support
+positions the measuring car logged, it should be used: under heavy one-way wear the
+worn pattern moves along the wire from year to year and the correlation follows the
+pattern, not the wire (docs/noise-floor.md).
+"""
+
+from __future__ import annotations
+
+import math
+
+from cwa.errors import InputError
+
+OPTION = "--campaign-offset"
+
+
+def add_campaign_offset_argument(p) -> None:
+    p.add_argument(
+        OPTION,
+        action="append",
+        default=None,
+        metavar="YEAR:M",
+        help="known offset of a campaign [m] (e.g. from logged support positions): the "
+        "distance added to its reported positions to bring it onto the reference "
+        "campaign's, used instead of the estimated one; repeat for several campaigns",
+    )
+
+
+def parse_campaign_offsets(values: list[str] | None) -> dict[int, float] | None:
+    """The ``{year: offset_m}`` of the repeated option, None when it was not given.
+
+    Raises
+    ------
+    InputError
+        A value that is not ``YEAR:METRES`` with a finite offset, or a year given twice.
+    """
+    if not values:
+        return None
+    offsets: dict[int, float] = {}
+    for text in values:
+        year_text, sep, metres_text = text.partition(":")
+        try:
+            year, metres = int(year_text), float(metres_text)
+        except ValueError:
+            year, metres = None, math.nan
+        if not sep or year is None or not math.isfinite(metres):
+            raise InputError(
+                f"{OPTION} {text!r}: expected YEAR:METRES, e.g. 2022:0.4 (metres added to "
+                "that campaign's reported positions)"
+            )
+        if year in offsets:
+            raise InputError(f"{OPTION}: campaign {year} is given twice")
+        offsets[year] = metres
+    return offsets
+
+
+def check_campaign_offsets(
+    offsets: dict[int, float] | None, years: set[int], reference_year: int | None
+) -> None:
+    """Refuse offsets for campaigns the survey does not have, or a moved reference.
+
+    Parameters
+    ----------
+    offsets : dict of int to float or None
+        As :func:`parse_campaign_offsets` returns.
+    years : set of int
+        Campaign years of the survey (as far as it is used).
+    reference_year : int or None
+        ``--reference-year``; by default the first campaign is the reference.
+    """
+    if not offsets:
+        return
+    missing = sorted(y for y in offsets if y not in years)
+    if missing:
+        listed = ", ".join(str(y) for y in sorted(years))
+        raise InputError(
+            f"{OPTION}: no campaign {', '.join(map(str, missing))} in the survey ({listed})"
+        )
+    reference = min(years) if reference_year is None else reference_year
+    if offsets.get(reference, 0.0) != 0.0:
+        raise InputError(
+            f"{OPTION} {reference}:{offsets[reference]:g}: {reference} is the reference "
+            "campaign, whose offset is 0 m by definition; give the others relative to it"
+        )
