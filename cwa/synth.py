@@ -8,7 +8,7 @@ masses on the contact wire (``point_masses``, at survey positions), a mass at ev
 steady arm (``steady_arm_mass_kg``) and a contact wire whose pre-sag as built is not the
 design's (``presag_m``). Its
 noise-free thickness after every year of traffic is binned like a measuring coach does
-and given the artefacts of a real survey, as the bundled example does
+and given the artefacts of a real survey (:mod:`cwa.coach`), as the bundled example does
 (:mod:`cwa.example_data`, REFERENCE.md §1): bins of 0.5 m with the bin average and the
 bin minimum of a finer wire profile, a rough worn face that puts the minimum below the
 average, the coach's own noise, rounding to 0.1 mm, a GPS position offset per campaign
@@ -78,6 +78,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
+from cwa.coach import DEFAULT_ARTEFACTS, SurveyArtefacts, bin_profile, measure_campaigns
 from cwa.compare.effects import (
     WearTermEffect,
     builtin_effects,
@@ -113,58 +114,6 @@ REVERSE_SPEED_KEY_KMH = 1.0e-6
 #: Mean of the new wire's initial thickness loss [mm] and RMS of its texture [mm].
 INITIAL_LOSS_MM = 0.05
 TEXTURE_RMS_MM = 0.03
-
-
-@dataclass(frozen=True)
-class SurveyArtefacts:
-    """How the measuring coach degrades the true wire profile.
-
-    Attributes
-    ----------
-    bin_length_m : float
-        Survey bin [m] (0.5 m, REFERENCE.md §1).
-    fine_per_bin : int
-        Points of the true profile per bin (the evolution's bins are this much finer).
-    resolution_mm : float
-        Rounding of the reported thickness [mm] (0.1 mm).
-    shift_range_m : (float, float)
-        Range of the size of a campaign's position offset [m], sign drawn.
-    noise_mm : float
-        Standard deviation of the coach's own error per bin value [mm].
-    roughness_mm : float
-        Scale of the worn face's roughness, new every campaign [mm]: each fine point is
-        thinner by |N(0, roughness_mm)|, which puts a bin's minimum below its average.
-    dropout_fraction : float
-        Share of the bins of a campaign whose cells are empty [-].
-    gap_m : float
-        One campaign (the last) also misses a stretch of this length entirely [m].
-    """
-
-    bin_length_m: float = 0.5
-    fine_per_bin: int = 5
-    resolution_mm: float = 0.1
-    shift_range_m: tuple[float, float] = (0.5, 2.0)
-    noise_mm: float = 0.015
-    roughness_mm: float = 0.04
-    dropout_fraction: float = 0.004
-    gap_m: float = 2.0
-
-    def __post_init__(self) -> None:
-        positive = ("bin_length_m", "resolution_mm")
-        for name in positive:
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise InputError(f"{name} must be > 0, got {value}")
-        if not isinstance(self.fine_per_bin, int) or self.fine_per_bin < 1:
-            raise InputError(f"fine_per_bin must be a positive integer, got {self.fine_per_bin!r}")
-        lo, hi = self.shift_range_m
-        if not (0 <= lo <= hi):
-            raise InputError(f"shift_range_m must be 0 <= low <= high, got {self.shift_range_m}")
-        for name in ("noise_mm", "roughness_mm", "gap_m"):
-            if not getattr(self, name) >= 0:
-                raise InputError(f"{name} must be >= 0, got {getattr(self, name)}")
-        if not 0 <= self.dropout_fraction < 1:
-            raise InputError(f"dropout_fraction must lie in [0, 1), got {self.dropout_fraction}")
 
 
 @dataclass(frozen=True)
@@ -413,33 +362,13 @@ def _texture(rng: np.random.Generator, n: int, points_per_bin: int) -> np.ndarra
     return TEXTURE_RMS_MM * noise
 
 
-def _bin_profile(
-    fine_position_m: np.ndarray,
-    fine_thickness_mm: np.ndarray,
-    bin_start_m: np.ndarray,
-    artefacts: SurveyArtefacts,
-    roughness_mm: np.ndarray | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Bin average and bin minimum [mm] of the profile over bins starting at ``bin_start_m``.
-
-    Each bin is sampled at ``fine_per_bin`` points at the centres of its sub-bins
-    (linear interpolation of the profile); ``roughness_mm`` (bins, points) is taken off.
-    """
-    step = artefacts.bin_length_m / artefacts.fine_per_bin
-    points = bin_start_m[:, None] + step * (np.arange(artefacts.fine_per_bin) + 0.5)[None, :]
-    window = np.interp(points, fine_position_m, fine_thickness_mm)
-    if roughness_mm is not None:
-        window = window - roughness_mm
-    return window.mean(axis=1), window.min(axis=1)
-
-
 def synthesize_survey(
     catenary: Catenary,
     pantograph: Pantograph,
     run_settings: RunSettings,
     truth: TruthSettings,
     seed: int,
-    artefacts: SurveyArtefacts = SurveyArtefacts(),
+    artefacts: SurveyArtefacts = DEFAULT_ARTEFACTS,
     max_workers: int = 2,
     progress: Callable[[int, int], None] | None = None,
     simulator: Callable[..., SimulationResult] = simulate,
@@ -581,47 +510,20 @@ def synthesize_survey(
     years = truth.first_year + np.arange(truth.years)
     bin_start = start_m + dx * np.arange(n_bins)
     thickness = evolution.thickness_mm[1:]
-    true_bins = [_bin_profile(fine_position, t, bin_start, artefacts) for t in thickness]
+    true_bins = [bin_profile(fine_position, t, bin_start, artefacts) for t in thickness]
     avg_loss = nominal - np.array([b[0] for b in true_bins])
     min_loss = nominal - np.array([b[1] for b in true_bins])
 
-    survey_rng = np.random.default_rng(survey_seq)
-    lo, hi = artefacts.shift_range_m
-    shifts = [0.0] + [
-        float(survey_rng.choice((-1.0, 1.0)) * survey_rng.uniform(lo, hi))
-        for _ in range(truth.years - 1)
-    ]
     centres = dx * (np.arange(n_bins) + 0.5)
-    q = artefacts.resolution_mm
-    rows = []
-    for k, year in enumerate(years):
-        rough = (
-            np.abs(survey_rng.normal(0.0, 1.0, (n_bins, artefacts.fine_per_bin)))
-            * artefacts.roughness_mm
-        )
-        a, m = _bin_profile(fine_position, thickness[k], bin_start + shifts[k], artefacts, rough)
-        a = a + survey_rng.normal(0.0, artefacts.noise_mm, n_bins)
-        m = np.minimum(m + survey_rng.normal(0.0, artefacts.noise_mm, n_bins), a)
-        a = np.round(a / q) * q
-        m = np.minimum(np.round(m / q) * q, a)
-        drop = survey_rng.random(n_bins) < artefacts.dropout_fraction
-        a[drop] = np.nan
-        m[drop & (survey_rng.random(n_bins) < 0.7)] = np.nan
-        keep = np.ones(n_bins, dtype=bool)
-        n_gap = int(round(artefacts.gap_m / dx))
-        if k == truth.years - 1 and truth.years > 1 and n_gap > 0:
-            first = int(survey_rng.integers(n_bins // 4, 3 * n_bins // 4))
-            keep[first : first + n_gap] = False
-        rows.append(
-            pd.DataFrame(
-                {
-                    "year": int(year),
-                    "position_m": np.round(centres[keep], 6),
-                    "avg_thickness_mm": np.round(a[keep], 6),
-                    "min_thickness_mm": np.round(m[keep], 6),
-                }
-            )
-        )
+    survey, shifts = measure_campaigns(
+        fine_position,
+        thickness,
+        years,
+        bin_start,
+        centres,
+        artefacts,
+        np.random.default_rng(survey_seq),
+    )
 
     effects_record = [
         {"effect": name, "term": type(term).__name__, "parameters": _term_parameters(term)}
@@ -670,7 +572,7 @@ def synthesize_survey(
         shift_m={int(y): s for y, s in zip(years, shifts, strict=True)},
         record=record,
     )
-    return SyntheticSurvey(pd.concat(rows, ignore_index=True), truth_out, evolution)
+    return SyntheticSurvey(survey, truth_out, evolution)
 
 
 def truth_height_irregularity(catenary: Catenary, truth: TruthSettings) -> ContactOffset | None:
