@@ -107,3 +107,24 @@ def test_compare_refuses_bad_offsets_before_any_simulation(survey_csv, tmp_path,
     assert main(args) == 2
     assert "no campaign 2030" in capsys.readouterr().err
     assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--campaign-offset-uncertainty-m", "0.02"], "give the offsets it describes"),
+        (
+            ["--campaign-offset", "2022:0.6", "--campaign-offset-uncertainty-m", "-0.1"],
+            "expected an uncertainty >= 0 m",
+        ),
+    ],
+)
+def test_compare_refuses_an_offset_uncertainty_without_offsets_or_below_zero(
+    survey_csv, tmp_path, capsys, extra, message
+):
+    out = tmp_path / "c"
+    args = ["compare", str(survey_csv), "--preset", "dutch-1.5kv", "--speed-kmh", "120"]
+    args += ["--passes-per-day", "100", "--out", str(out), *extra]
+    assert main(args) == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists()

@@ -611,3 +611,23 @@ def test_a_residual_shorter_than_two_spans_is_not_folded_and_says_why(comparison
     assert "at least 2 periods" in note
     assert diagnosis_dict(comparison)["residual_periodicity"] is None
     assert not any("repeat" in line for line in summary_lines(comparison))
+
+
+def test_given_campaign_offsets_skip_the_alignment_check_and_set_their_floor(tmp_path):
+    # campaigns placed where the user says are on the wire: the forecast check, which
+    # looks for an alignment that followed a moving pattern, is not run, and the noise
+    # floor takes the offsets' stated uncertainty (0 m here: no alignment part at all)
+    case = tiny_case(tmp_path, survey_offset_m=20.5)
+    survey = tiny_survey()
+    series = align_survey(survey, known_shift_m={2021: 0.0, 2022: 0.0})[0]
+    assert series.given_years == (2021, 2022)
+    result = compare_survey(
+        series, case, ["mechanical"], candidates=[], given_offset_uncertainty_m=0.0
+    )
+    assert result.alignment_check_m == {}
+    assert result.noise_with_alignment_check is None
+    assert all(p.alignment_mm == 0.0 for p in result.noise.pairs)
+    assert any("offsets given for 2021, 2022" in n and "0 m" in n for n in result.warnings)
+    estimated = compare_survey(align_survey(survey)[0], case, ["mechanical"], candidates=[])
+    assert estimated.alignment_check_m
+    assert estimated.noise.total_mm > result.noise.total_mm

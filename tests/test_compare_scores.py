@@ -248,3 +248,20 @@ def test_resampling_error_of_a_worn_spot_that_deepens_between_campaigns():
     actual = float(np.sqrt(np.nanmean(error**2)))
     assert actual > 0.004  # the resampling error is there to be found
     assert pair.resampling_mm == pytest.approx(actual, rel=0.2)
+
+
+def test_a_campaign_offset_uncertainty_given_by_year_changes_only_the_pairs_of_that_year():
+    # an offset the user gave (e.g. from logged supports) can be more precise than the
+    # estimate's assumed 0.05 m: only the pairs that contain that campaign change
+    series, _ = aligned_example(1, (0.0, 0.5, -1.0, 1.25))
+    years = [int(y) for y in series.years]
+    default = yearly_loss_noise_floor(series)
+    exact_last = yearly_loss_noise_floor(series, shift_uncertainty_m={years[-1]: 0.0})
+    assert exact_last.pair_mm[:-1] == pytest.approx(default.pair_mm[:-1], rel=1e-12)
+    assert exact_last.pairs[-1].alignment_mm < default.pairs[-1].alignment_mm
+    # the reference campaign carries none, so with every other one exact there is none
+    exact = yearly_loss_noise_floor(series, shift_uncertainty_m=dict.fromkeys(years, 0.0))
+    assert all(p.alignment_mm == 0.0 for p in exact.pairs)
+    assert exact.pair_mm == pytest.approx(yearly_loss_noise_floor(series, 0.1, 0.0).pair_mm)
+    with pytest.raises(InputError, match="2022"):
+        yearly_loss_noise_floor(series, shift_uncertainty_m={2022: -0.1})

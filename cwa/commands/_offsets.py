@@ -15,6 +15,7 @@ import math
 from cwa.errors import InputError
 
 OPTION = "--campaign-offset"
+UNCERTAINTY_OPTION = "--campaign-offset-uncertainty-m"
 
 
 def add_campaign_offset_argument(p) -> None:
@@ -27,6 +28,29 @@ def add_campaign_offset_argument(p) -> None:
         "distance added to its reported positions to bring it onto the reference "
         "campaign's, used instead of the estimated one; repeat for several campaigns",
     )
+
+
+def add_offset_uncertainty_argument(p) -> None:
+    p.add_argument(
+        UNCERTAINTY_OPTION,
+        type=float,
+        default=None,
+        metavar="M",
+        help=f"uncertainty [m] of the offsets given with {OPTION}, for the noise floor "
+        "(default that of an estimated offset, a tenth of the bin)",
+    )
+
+
+def offset_uncertainty_from_args(args) -> float | None:
+    """``--campaign-offset-uncertainty-m``, checked: finite, >= 0, with offsets given."""
+    value = args.campaign_offset_uncertainty_m
+    if value is None:
+        return None
+    if not args.campaign_offset:
+        raise InputError(f"{UNCERTAINTY_OPTION}: give the offsets it describes ({OPTION})")
+    if not (math.isfinite(value) and value >= 0):
+        raise InputError(f"{UNCERTAINTY_OPTION}: expected an uncertainty >= 0 m, got {value:g}")
+    return float(value)
 
 
 def parse_campaign_offsets(values: list[str] | None) -> dict[int, float] | None:

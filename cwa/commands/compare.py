@@ -31,7 +31,9 @@ from cwa.commands._case import (
 )
 from cwa.commands._offsets import (
     add_campaign_offset_argument,
+    add_offset_uncertainty_argument,
     check_campaign_offsets,
+    offset_uncertainty_from_args,
     parse_campaign_offsets,
 )
 from cwa.commands._progress import simulation_progress
@@ -103,6 +105,7 @@ def add_arguments(p) -> None:
         help="processes running the simulations in parallel",
     )
     add_campaign_offset_argument(p)
+    add_offset_uncertainty_argument(p)
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument(
         "--quiet", action="store_true", help="no progress, warnings or summary on the terminal"
@@ -197,6 +200,7 @@ def run(args) -> int:
     from cwa.wear.evolution import MONTHS_PER_YEAR, passes_per_month
 
     baseline, additions = parse_effects(args.effects)
+    offset_uncertainty_m = offset_uncertainty_from_args(args)
     if args.current_a is not None and not (math.isfinite(args.current_a) and args.current_a >= 0):
         raise InputError(f"--current-a: the current must be >= 0 A, got {args.current_a:g}")
     if not isinstance(args.workers, int) or args.workers < 1:
@@ -242,6 +246,7 @@ def run(args) -> int:
             extra_effects=extra,
             max_workers=args.workers,
             progress=update,
+            given_offset_uncertainty_m=offset_uncertainty_m,
         )
 
     from cwa.compare.locations import structure_positions

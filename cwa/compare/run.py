@@ -84,7 +84,12 @@ from cwa.compare.residuals import (
     residual_spectrum,
     standard_quantities,
 )
-from cwa.compare.scores import NoiseFloor, yearly_loss_mm, yearly_loss_noise_floor
+from cwa.compare.scores import (
+    SHIFT_UNCERTAINTY_BINS,
+    NoiseFloor,
+    yearly_loss_mm,
+    yearly_loss_noise_floor,
+)
 from cwa.compare.search import search_effects
 from cwa.compare.simulations import (
     CompareCase,
@@ -141,7 +146,8 @@ class Comparison:
         Offset of each later campaign against the one before, both placed by the chain
         of the base model's forecasts [m]
         (:func:`cwa.compare.alignment_check.forecast_alignment_check`); their sum since
-        the reference is the campaign's own offset.
+        the reference is the campaign's own offset. Empty when campaign offsets were
+        given (``series.given_years``): a campaign placed on the wire needs no check.
     noise_with_alignment_check : NoiseFloor or None
         The noise floor with those offsets as further misalignments: an upper estimate
         where the worn pattern moves (the model's forecast may be biased too); ``noise``
@@ -191,6 +197,7 @@ def compare_survey(
     max_workers: int = 1,
     progress: Callable[[int, int], None] | None = None,
     seed: int = 0,
+    given_offset_uncertainty_m: float | None = None,
 ) -> Comparison:
     """Compare an aligned survey with the model and diagnose what is missing.
 
@@ -215,6 +222,10 @@ def compare_survey(
         Called with (simulations done, simulations planned).
     seed : int
         Seed of the block bootstrap.
+    given_offset_uncertainty_m : float, optional
+        Uncertainty [m] of the campaign offsets the user gave (``series.given_years``),
+        for the noise floor; by default that of an estimated offset
+        (:data:`cwa.compare.scores.SHIFT_UNCERTAINTY_BINS`).
 
     Returns
     -------
@@ -305,7 +316,13 @@ def compare_survey(
     wire = wire_type(case.catenary.wire_type)
     nominal = wire.nominal_diameter_mm
     measured = yearly_loss_mm(series)
-    noise = yearly_loss_noise_floor(series)
+    given = [int(y) for y in series.given_years]
+    given_sigma_m = (
+        SHIFT_UNCERTAINTY_BINS * float(series.sampling_interval_m)
+        if given_offset_uncertainty_m is None
+        else float(given_offset_uncertainty_m)
+    )
+    noise = yearly_loss_noise_floor(series, shift_uncertainty_m=dict.fromkeys(given, given_sigma_m))
     n_intervals = measured.shape[0]
     if n_intervals == 1:
         notes.append(
@@ -423,16 +440,28 @@ def compare_survey(
 
     # the forecast is the fitted baseline's, so that it runs the baseline's traffic
     # (a line run both ways wears its pattern in place)
-    alignment_check = forecast_alignment_check(series, measured, ladder[0].result.predicted_mm)
-    noise_checked = yearly_loss_noise_floor(series, relative_shift_m=alignment_check)
-    for year, gap in misplaced_campaigns(alignment_check).items():
+    alignment_check: dict[int, float] = {}
+    noise_checked = None
+    if given:
+        # The check looks for an alignment that followed a moving pattern; a campaign
+        # placed where the user says is on the wire, and would show the pattern's own
+        # movement as an offset.
         notes.append(
-            f"campaign {year}: the base model's forecast of it lines up {gap:+.2f} m from "
-            "where the alignment put it; the wear pattern may have moved along the wire "
-            "(heavy wear grows downstream) and the alignment followed it, an error the "
-            "noise floor does not include"
+            f"campaign offsets given for {', '.join(map(str, given))}: the alignment check "
+            "against the base model's forecast is not run; the noise floor takes each "
+            f"given offset as uncertain by {given_sigma_m:g} m"
         )
-    notes.extend(checked_floor_notes(noise, noise_checked))
+    else:
+        alignment_check = forecast_alignment_check(series, measured, ladder[0].result.predicted_mm)
+        noise_checked = yearly_loss_noise_floor(series, relative_shift_m=alignment_check)
+        for year, gap in misplaced_campaigns(alignment_check).items():
+            notes.append(
+                f"campaign {year}: the base model's forecast of it lines up {gap:+.2f} m from "
+                "where the alignment put it; the wear pattern may have moved along the wire "
+                "(heavy wear grows downstream) and the alignment followed it, an error the "
+                "noise floor does not include"
+            )
+        notes.extend(checked_floor_notes(noise, noise_checked))
     residual = measured[-1] - ladder[-1].result.predicted_mm[-1]
     classes = survey_location_classes(position, case.catenary, case.survey_offset_m)
     last = by_settings[-1]

@@ -384,7 +384,7 @@ def _temporal_estimates(series: AlignedSeries, gains) -> list[float]:
 def yearly_loss_noise_floor(
     series: AlignedSeries,
     resolution_mm: float = SURVEY_RESOLUTION_MM,
-    shift_uncertainty_m: float | None = None,
+    shift_uncertainty_m: float | Mapping[int, float] | None = None,
     relative_shift_m: Mapping[int, float] | None = None,
 ) -> NoiseFloor:
     """Noise floor of the yearly average-thickness loss of an aligned survey.
@@ -400,9 +400,10 @@ def yearly_loss_noise_floor(
         campaigns' own aligned positions in ``reported``.
     resolution_mm : float
         Resolution the survey values are rounded to [mm] (0.1 mm, REFERENCE.md §1).
-    shift_uncertainty_m : float, optional
-        Residual uncertainty of each estimated campaign offset [m]; default a tenth of
-        the bin length.
+    shift_uncertainty_m : float or mapping of int to float, optional
+        Residual uncertainty of each campaign offset [m]: one value for every campaign,
+        or values by year (e.g. for offsets the user gave, ``given_years`` of the
+        series); a campaign without one gets the default, a tenth of the bin length.
     relative_shift_m : mapping of int to float, optional
         A further misalignment of each campaign against the one before [m], by the
         later campaign's year (e.g. :func:`cwa.compare.alignment_check.forecast_alignment_check`);
@@ -424,14 +425,18 @@ def yearly_loss_noise_floor(
     if not (np.isfinite(resolution_mm) and resolution_mm > 0):
         raise InputError(f"resolution_mm must be > 0 mm, got {resolution_mm}")
     dx = series.sampling_interval_m
-    sigma_shift = (
-        SHIFT_UNCERTAINTY_BINS * dx if shift_uncertainty_m is None else shift_uncertainty_m
-    )
-    if not (np.isfinite(sigma_shift) and sigma_shift >= 0):
-        raise InputError(f"shift_uncertainty_m must be >= 0 m, got {shift_uncertainty_m}")
+    years = [int(y) for y in series.years]
+    default_shift = SHIFT_UNCERTAINTY_BINS * dx
+    if isinstance(shift_uncertainty_m, Mapping):
+        sigma_shift = {y: float(shift_uncertainty_m.get(y, default_shift)) for y in years}
+    else:
+        value = default_shift if shift_uncertainty_m is None else float(shift_uncertainty_m)
+        sigma_shift = dict.fromkeys(years, value)
+    for y, sigma in sigma_shift.items():
+        if not (np.isfinite(sigma) and sigma >= 0):
+            raise InputError(f"shift_uncertainty_m of {y} must be >= 0 m, got {sigma}")
     rounding_var = resolution_mm**2 / 12.0
     thickness = series.avg_thickness_mm
-    years = [int(y) for y in series.years]
     phases = {y: _grid_phase(series, y) for y in years}
     gains = {y: _gains(f) for y, f in phases.items()}
     step_gains = {y: _step_gain(f) for y, f in phases.items()}
@@ -488,7 +493,9 @@ def yearly_loss_noise_floor(
                 warnings.simplefilter("ignore", RuntimeWarning)  # no step beside a lone bin
                 steps = np.nan_to_num(np.nanmean(squared, axis=0))
             white = s2 * step_gains[year]
-            alignment_var = alignment_var + np.maximum(0.0, steps - white) * (sigma_shift / dx) ** 2
+            alignment_var = (
+                alignment_var + np.maximum(0.0, steps - white) * (sigma_shift[year] / dx) ** 2
+            )
         if relative_shift_m:
             # each campaign's error is the one-sided step of its own profile at its
             # offset G, so the pair's is (G_k·step_k − G_k+1·step_k+1)/dx, bin by bin
