@@ -70,13 +70,14 @@ def test_low_irregularity_barely_changes_wear(by_level):
 
 @pytest.mark.xfail(
     strict=True,
-    reason="seed: 20–30 % more wear under suspension than at midspan; here the bin-mean "
-    "force per strip contact is not higher under suspension (≈ 36 N against ≈ 38 N at "
-    "midspan, 200 km/h; a dropper of the assumed layout sits at midspan) and the Joule "
-    "term, most of the wear at 500 A per contact, is largest where the force is low, so "
-    "midspan wears ≈ 5 % more (benchmarks/bench_evolve.py). Evaluating the terms sample "
-    "by sample instead of on bin means leaves it at −3 %; the direction turns only with "
-    "assumed inputs changed (a 2 kg steady-arm mass, assumed 0: +14 %)",
+    reason="seed: 20–30 % more wear under suspension than at midspan, from the force "
+    "variation of the stiffer wire there; here, on a new wire at 200 km/h and 2000 A, the "
+    "bin-mean force per strip and wire is 36.2 N under suspension and 37.8 N at midspan "
+    "(a dropper of the assumed layout sits at midspan), neither window loses contact, and "
+    "a pass wears 3.89 against 4.00 ·1e-6 mm² (mostly the Joule term, 3.36 against 3.43), "
+    "so midspan wears ≈ 5 % more after 36 months (benchmarks/bench_evolve.py). Evaluating "
+    "the terms sample by sample instead of on bin means leaves it at −3 %; the direction "
+    "turns only with assumed inputs changed (a 2 kg steady-arm mass, assumed 0: +14 %)",
 )
 def test_suspension_wears_more_than_midspan(by_level):
     suspension, midspan = by_level["none"]
