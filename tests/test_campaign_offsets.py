@@ -58,18 +58,22 @@ def test_analyze_places_given_campaigns_at_their_offsets_and_estimates_the_rest(
     given = SHIFTS_M[2] + 0.5
     code = main(
         ["analyze", str(survey_csv), "--out", str(out), "--quiet"]
-        + ["--campaign-offset", f"2023:{given}"]
+        + ["--campaign-offset", f"2023:{given}", "--campaign-offset", "2021:0"]
     )
     assert code == 0
     findings = json.loads((out / "findings.json").read_text())
     alignment = findings["sections"][0]["alignment"]
+    # the reference campaign's offset is 0 by definition, not a given one
     assert alignment["given_years"] == [2023]
     assert alignment["shift_m"]["2023"] == pytest.approx(given, abs=1e-4)
     # the others are still estimated, within the alignment's precision on this light
     # wear (≈ 0.02 m RMS, cwa.compare.scores); 0.05 m is its assumed uncertainty
     for year, truth in zip((2022, 2024), (SHIFTS_M[1], SHIFTS_M[3]), strict=True):
         assert alignment["shift_m"][str(year)] == pytest.approx(truth, abs=0.05)
-    assert findings["settings"]["campaign_offsets_m"] == {"2023": pytest.approx(given)}
+    assert findings["settings"]["campaign_offsets_m"] == {
+        "2021": 0.0,
+        "2023": pytest.approx(given),
+    }
     # the texture no longer lines up where the offset is wrong
     plain = tmp_path / "plain"
     assert main(["analyze", str(survey_csv), "--out", str(plain), "--quiet"]) == 0

@@ -341,7 +341,7 @@ def align_series(
         correlation={int(y): float(c) for y, c in corr.items()},
         reference_year=ref_year,
         sampling_interval_m=dx,
-        given_years=tuple(sorted(known)),
+        given_years=tuple(sorted(y for y in known if y != ref_year)),
         reported={
             int(y): (
                 positions_by_year[int(y)] + shift[int(y)],
