@@ -56,12 +56,12 @@ class AnalysisSettings:
         Campaign whose grid the others are aligned to (default: the first).
     max_shift_m : float
         Largest alignment offset searched [m].
+    max_gap_m : float
+        Longest gap [m] spectral methods may bridge.
     campaign_offsets_m : dict of int to float or None
         Known offsets [m] of some campaigns (e.g. from support positions the measuring
         car logged), added to their reported positions instead of estimated offsets
         (:func:`cwa.analysis.alignment.align_series`); None = all estimated.
-    max_gap_m : float
-        Longest gap [m] spectral methods may bridge.
     """
 
     wire_type: str = DEFAULT_WIRE_TYPE
