@@ -429,10 +429,11 @@ EN50318_BASE = dict(
 def standard_trials() -> list[Trial]:
     """The hidden-effect scenarios of issue 5 item 6.
 
-    Each is sized so that the hidden effect's share of the loss is at least 3× the noise
-    floor (measured shares in ``benchmarks/bench_hidden_effects.py``; concentrated_mass
-    falls short, below); the traffic is heavy where the effect is a small part of each
-    pass's wear:
+    Each was sized so that the hidden effect's share of the loss is at least 3× the
+    noise floor (measured shares in ``benchmarks/bench_hidden_effects.py``;
+    concentrated_mass falls short, below, and since the floor counts the resampling
+    error of arc pits, 2026-12-15, arcing too: 2.1×); the traffic is heavy where the
+    effect is a small part of each pass's wear:
 
     * ``arcing``: C440 at 200 ± 3 km/h, 1000 A, 3000 passes a month, on a line in poor
       condition: an installation height irregularity of 3 mm RMS
@@ -457,15 +458,16 @@ def standard_trials() -> list[Trial]:
       carry none), 800 passes a month; and ``presag``, a contact wire hung without the
       design's 0.055 m of pre-sag (dropper lengths set for a level wire), 800 passes a
       month (≈ 0.24 mm a year between campaigns; the held-out pair's measurement error
-      is still 1.5× its floor, the pattern moving on this line too). Kept as a trial
+      is 1.8× its floor, the pattern moving on this line too). Kept as a trial
       too, ``concentrated_mass``,
       15 kg at the support at survey 60 m (a heavy fitting at a registration point; a
       mass between droppers spreads its loss over the span, and the search, which
       looks for a local feature, is then not run), 600 passes a month. Its share is
-      2.7× the floor: a heavier mass or more traffic raises the floor with the share
-      (18 kg: 2.7×; 800 passes: 3.0× but a truth cut of 59.8 %; 16 kg at 800 passes
-      3.01× on this seed, 2.5–2.9× on seeds 511–514, two of which the search does not
-      run; 1000 passes wear the wire through). On this short, heavily worn survey the
+      2.9× the floor (2.7× before 2026-12-15): a heavier mass or more traffic raises
+      the floor with the share (with the earlier floor, 18 kg: 2.7×; 800 passes: 3.0×
+      but a truth cut of 59.8 %; 16 kg at 800 passes 3.01× on this seed, 2.5–2.9× on
+      seeds 511–514, two of which the search does not run; 1000 passes wear the wire
+      through). On this short, heavily worn survey the
       residual of the model without a mass already has a local feature at the
       support (contrast 5.8–12.9 against the 10 the search asks for, 9.1–10.2 with the
       mass), so the search's trigger cannot tell the mass from the model's miss there;
@@ -551,11 +553,12 @@ def both_ways_trials() -> list[Trial]:
     measurement error is, even where the wear is heavy.
 
     * ``steady_arm_mass``: the EN 50318 line at 300 ± 3 km/h, 500 A, 6 kg at every
-      steady arm as in :func:`standard_trials`, 1300 passes a month (the share of the
-      hidden mass is 2.5× the floor at 800 passes, 3.0× at 1100).
+      steady arm as in :func:`standard_trials`, 1300 passes a month (with the floor
+      before 2026-12-15 the share of the hidden mass was 2.5× it at 800 passes, 3.0× at
+      1100).
     * ``presag``: the same line's contact wire hung level where the line says 0.055 m
       of pre-sag, as in :func:`standard_trials`, 1800 passes a month (a share of 2.8×
-      the floor at 1400 passes).
+      the floor before 2026-12-15 at 1400 passes).
     """
     sam = TruthSettings(
         **{**EN50318_BASE, "passes_per_month": 1300.0},

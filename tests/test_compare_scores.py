@@ -252,7 +252,7 @@ def test_resampling_error_of_a_worn_spot_that_deepens_between_campaigns():
 
 def test_a_campaign_offset_uncertainty_given_by_year_changes_only_the_pairs_of_that_year():
     # an offset the user gave (e.g. from logged supports) can be more precise than the
-    # estimate's assumed 0.05 m: only the pairs that contain that campaign change
+    # estimate's assumed 0.025 m: only the pairs that contain that campaign change
     series, _ = aligned_example(1, (0.0, 0.5, -1.0, 1.25))
     years = [int(y) for y in series.years]
     default = yearly_loss_noise_floor(series)

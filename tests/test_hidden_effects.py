@@ -13,50 +13,58 @@ The criteria are the issue's, untouched:
 * adding it cuts the held-out RMSE against the measurement by ≥ 40 % to within 2× the
   noise floor, and against the noise-free truth by ≥ 60 %.
 
-The premise is checked against the noise floor, as the issue words it. On these
-heavily worn surveys the measurement error is 0.83–3.2× the floor, more than 1.2× on
-all but two (the worn pattern moving along the wire; see
-``test_what_the_floor_misses_on_heavy_wear_is_the_worn_pattern_moving``): against the
-measurement error itself the shares are 3.55× (joule) and 4.51× (running_direction),
-but 2.04× (arcing), 2.64× (steady_arm_mass) and 2.84× (presag). On a single-track
-line whose traffic runs both ways the pattern does not move, the floor is the
-measurement error, and a steady-arm mass meets every criterion against it
-(tests/test_hidden_effects_both_ways.py); so does a level-hung contact wire (pre-sag),
-its share 4.8× the measurement error, although there the floor over-states that error
-(0.69×, the offset uncertainty part 3 assumes).
+The premise is checked against the noise floor, as the issue words it. Since
+2026-12-15 the floor (:mod:`cwa.compare.scores`) estimates the resampling error bin by
+bin and assumes 0.025 m of offset uncertainty; it is the measurement error (0.90–1.03
+of it) on the surveys whose worn pattern stays on the wire (arcing, joule,
+running_direction), but on the others, heavily worn one way, the worn pattern moves
+along the wire and the alignment follows it: 1.18–3.60× (see
+``test_what_the_floor_misses_on_heavy_wear_is_the_worn_pattern_moving``). On a
+single-track line whose traffic runs both ways the pattern does not move, the floor is
+the measurement error (0.83–0.98), and a steady-arm mass and a level-hung contact wire
+(pre-sag) meet every criterion against it (tests/test_hidden_effects_both_ways.py).
 
 The issue asks for arcing, joule, running_direction and two dynamic effects of our
-choice: ``steady_arm_mass`` and ``presag``. All five meet every criterion. ``presag``
-(the contact wire hung level where the line says 0.055 m of pre-sag, EN 50318 line,
-800 passes a month, ≈ 0.24 mm a year) has a share of 4.3× the floor, RMSE 0.183 →
-0.095 mm (−48 %) against a floor of 0.053 mm, truth 0.167 → 0.035 mm (−79 %), the search
-keeping 0 m; on seeds 531–534 it meets every criterion too (shares 3.6–4.1×, cuts
-54–56 %, truth cuts 81–83 %, measured with the truth's bins). A pre-sag of twice the
-design (0.11 m) is found as well (0.11 m kept, ranked first and significant, cut 42 %)
-but its truth cut is 37 % and its share 2.7× the floor: the pattern migrates faster
-there (campaigns 0.15–0.24 m off the wire, measurement error 0.133 mm in both training
-pairs, which the fit learns); counted over the truth's bins, with the 13 at the
-survey's ends that the held-out pair does not measure and where the model's wear
-offsets are bridged, it was 16 %.
+choice: ``steady_arm_mass`` and ``presag``. Measured with ``python
+benchmarks/bench_hidden_effects.py --both-ways`` on 2026-12-15:
 
-``concentrated_mass``, the second dynamic effect before ``presag``, is kept: ranked
-first and significant, it meets both cuts but misses the premise, with a share of 2.7×
-the floor (a strict xfail). It had 3.1× until part 3 of the noise floor
-(:mod:`cwa.compare.scores`) took the one-sided step of a misplaced campaign instead of
-a central gradient, which halved the error at sharp worn spots; that raised the
-floors of these heavily worn surveys by 0–25 % (closer to their measurement error), and
-the arcing (k3 × 5e6 → 6e6), steady-arm (600 → 800 passes a month) and removal (10 →
-13 kg) scenarios were resized to keep their premise; a heavier concentrated mass or
-more traffic raises its floor with its share (:func:`cwa.trials.standard_trials`).
+* ``joule``: share 3.5× the floor, ranked first and significant, held-out RMSE 0.154 →
+  0.054 mm (−65 %) against a floor of 0.054 mm, truth 0.148 → 0.023 mm (−85 %);
+* ``running_direction``: 4.1×, 0.265 → 0.085 mm (−68 %), floor 0.062, truth 0.256 →
+  0.072 mm (−72 %);
+* ``steady_arm_mass`` (6 kg at every arm, 800 passes a month): 3.6×, 0.209 → 0.089 mm
+  (−58 %), floor 0.067, truth 0.205 → 0.058 mm (−72 %);
+* ``presag`` (the contact wire hung level where the EN 50318 line says 0.055 m of
+  pre-sag, 800 passes a month, ≈ 0.24 mm a year): 4.9×, ranked first and significant
+  (0 m kept), 0.183 → 0.095 mm (−48 %), truth 0.167 → 0.035 mm (−79 %), but the floor
+  of the held-out pair is 0.044 mm against a measurement error of 0.080 mm there (the
+  pattern moving, 0.11–0.25 m off the wire), so the RMSE after is 2.2× the floor, not
+  within 2× (a strict xfail). On the line run both ways pre-sag meets every criterion.
+  Before 2026-12-15, with its floor at 0.053 mm, seeds 531–534 met every criterion too
+  (shares 3.6–4.1×, cuts 54–56 %, truth cuts 81–83 %); twice the design (0.11 m) was
+  found as well (0.11 m kept, first, significant, cut 42 %) but with a truth cut of
+  37 % (campaigns 0.15–0.24 m off the wire, which the fit learns);
+* ``arcing``: ranked first and significant, 0.293 → 0.144 mm (−51 %) against a floor
+  of 0.109 mm (1.33×), truth 0.258 → 0.098 mm (−62.0 %), every criterion met but the
+  premise: its share is 2.1× the floor (a strict xfail). Arc pits narrower than a bin
+  leave a resampling error that grows with them, which the floor before 2026-12-15
+  missed (it put this share at 3.2×); against the measurement error the share was and
+  is 2.04×. Tried on seed 501 to lift it: k3 × 6e6 with the high irregularity (4 mm
+  RMS) gives 2.6× and the model, whose speeds miss the truth's arcs at that
+  irregularity, no longer finds it (cut 1 %); k3 × 9e6 gives 2.4× and a truth cut of
+  59 %; k3 × 1.2e7 wears the wire through.
+
+``concentrated_mass``, the second dynamic effect tried before ``presag``, is kept:
+ranked first and significant, it meets both cuts (0.187 → 0.077 mm, −59 %, truth −66 %)
+but misses the premise, with a share of 2.9× the floor (a strict xfail; a heavier mass
+or more traffic raises the floor with the share, :func:`cwa.trials.standard_trials`).
 ``second_pantograph`` and ``speed_spread``, the dynamic effects tried first, are kept
 as trials too. They miss the cuts; they are strict xfails with the measured figures,
 so that a fix shows as an XPASS.
 
-``arcing`` meets every criterion on its own seed: ranked first and significant, RMSE
-0.293 → 0.144 mm (−51 %) against a noise floor of 0.088 mm (1.64×), truth 0.258 →
-0.098 mm (−62.0 %). Like every truth RMSE here it is taken over the bins of the RMSE
-against the measurement, those the held-out pair measures (707 of the 720 where the
-truth is on the grid). Its scenario is a C440 in poor condition, with an
+The arcing scenario (every truth RMSE here is taken over the bins of the RMSE
+against the measurement, those the held-out pair measures: 707 of the 720 where the
+truth is on the grid) is a C440 in poor condition, with an
 installation height irregularity of 3 mm RMS (the documented profile,
 :mod:`cwa.wear.irregularity`; "high" is 4 mm) that the comparison is given as
 measured, k3 × 6e6 in the truth and nine model speeds across 200 ± 3 km/h. The
@@ -81,29 +89,30 @@ correlation of the model's arc loss with the truth's is 0.90 with five model spe
 evenly spaced speeds approximate the spread's mean best and raise the truth cut by
 1.5–4.6 points on every seed tried, so the trial's model runs nine. Over seeds 501 and
 520–524 (``--only arcing --seeds 501,520,...,524``, 266 s) the effect is ranked first and
-significant on all six; every criterion is met on 501, 521 and 522, exactly the seeds
-where the issue's premise holds (a share of at least 3× the floor); the other three have
-shares of 2.6–2.97× and truth cuts of 43–57 %. With five speeds it was significant on
-four, and every criterion was met on two.
+significant on all six; with the floor before 2026-12-15 every criterion was met on
+501, 521 and 522, exactly the seeds where the premise then held (a share of at least
+3× that floor); the other three had shares of 2.6–2.97× and truth cuts of 43–57 %.
+With five speeds it was significant on four, and every criterion was met on two.
 
 * ``second_pantograph`` and ``speed_spread`` are ranked first and significant, but the
-  heavy traffic that gives them a share of 3× the floor (they change each pass's wear
-  by only 10–30 %) makes the wear pattern migrate downstream by 0.2–0.4 m a year;
-  the correlation alignment follows the pattern rather than the wire, so the measured
-  loss carries an error of 1.9× (spread) and 4.0× (second pantograph) the noise floor
-  and the cuts are 19 % and 14 %. The alignment is not the whole story: aligned with
-  the synthesis's own offsets (``run_trial(..., truth_offsets=True)``, measurement
-  error then 0.6× and 0.6× the floor) the cuts are still only 29 % and 32 % (truth
-  28 % and 33 %). The model itself misses at this wear: in experiments outside the
-  suite, drawing seven truth speeds instead of three raised the perfectly aligned
-  second-pantograph cut to 42 %, giving the model the truth's exact speeds too to
-  45 %, and running it on the noise-free truth state as well to 58 %; what is left
-  is the truth's 0.1 m wire against the model's 0.5 m bins, at 220 km/h where the
-  trailing pantograph's force is sensitive to both.
+  heavy traffic that gives them a share of 3× the floor (they change each pass's wear by
+  only 10–30 %) makes the wear pattern migrate downstream by 0.2–0.4 m a year; the
+  correlation alignment follows the pattern rather than the wire, so the measured loss
+  carries an error of 2.6× (spread) and 4.9× (second pantograph) the noise floor of the
+  held-out pair and the cuts are 19 % and 14 %. The alignment is not the whole story:
+  aligned with the synthesis's own offsets (``run_trial(..., truth_offsets=True)``,
+  measurement error then 0.6× and 0.6× the floor before 2026-12-15) the cuts are still
+  only 29 % and 32 % (truth 28 % and 33 %). The model itself misses at this wear: in
+  experiments outside the suite, drawing seven truth speeds instead of three raised the
+  perfectly aligned second-pantograph cut to 42 %, giving the model the truth's exact
+  speeds too to 45 %, and running it on the noise-free truth state as well to 58 %; what
+  is left is the truth's 0.1 m wire against the model's 0.5 m bins, at 220 km/h where
+  the trailing pantograph's force is sensitive to both.
 
 The trials were sized on their own seed. On other seeds (``python
 benchmarks/bench_hidden_effects.py --only NAME --seeds ...``, measured 2026-12-14,
-with the floor's central gradient and the scenarios before their resizing):
+with the floor's central gradient, the floor before 2026-12-15 and the scenarios
+before their resizing):
 ``joule`` and ``running_direction`` meet every criterion on all of 520–524;
 ``steady_arm_mass`` on 4 of 520–524 and on 508, and the two seeds that miss (509, 522)
 have a share of only 2.6× the floor, below the issue's premise for the test;
@@ -120,8 +129,9 @@ every support): cuts of 8–20 % on C440 and 13 % on the EN 50318 line, truth 24
 
 Folded on the span (:mod:`cwa.compare.periodicity`), the base model's residual repeats
 span after span where the hidden effect is alike in every span (joule,
-running_direction, steady_arm_mass, presag: ω² 0.87–0.94, periodic part 2.4–3.2× the
-floor) and does not with arcing at the line's irregularity (ω² 0.16).
+running_direction, steady_arm_mass, presag: ω² 0.87–0.94, periodic part at least the
+floor, 2.4–3.2× it before 2026-12-15) and does not with arcing at the line's
+irregularity (ω² 0.16).
 
 With no hidden effect, at most one candidate in total is significant over five seeds.
 With a concentrated mass hidden and left out of the candidates, the failure list
@@ -149,14 +159,24 @@ _ALIGNMENT = (
     "(see the module docstring)"
 )
 CUT_MISSES = {
-    "second_pantograph": _ALIGNMENT.format(4.0, 14, 29),
-    "speed_spread": _ALIGNMENT.format(1.9, 19, 32),
+    "second_pantograph": _ALIGNMENT.format(4.9, 14, 29),
+    "speed_spread": _ALIGNMENT.format(2.6, 19, 32),
+    "presag": (
+        "heavy traffic: the pattern moves and the alignment follows it; the held-out "
+        "floor (0.044 mm) under-states its measurement error (0.080 mm), so the RMSE "
+        "after (0.095 mm, cut 48 %, truth cut 79 %) is 2.2× the floor; met both ways "
+        "(tests/test_hidden_effects_both_ways.py)"
+    ),
 }
 SIGNIFICANCE_MISSES: dict[str, str] = {}
 SHARE_MISSES = {
     "concentrated_mass": (
-        "share 2.7× the floor since part 3 of the floor takes one-sided steps; a heavier "
-        "mass or more traffic raises the floor with the share (see cwa.trials)"
+        "share 2.9× the floor; a heavier mass or more traffic raises the floor with the "
+        "share (see cwa.trials)"
+    ),
+    "arcing": (
+        "share 2.1× the floor: arc pits narrower than a bin leave a resampling error "
+        "that grows with them (2.04× the measurement error); see the module docstring"
     ),
 }
 
@@ -244,20 +264,20 @@ def test_no_hidden_effect_gives_at_most_one_significant_candidate_over_five_seed
 
 @pytest.mark.parametrize(
     "name",
-    [f"null{seed}" for seed in NULL_SEEDS] + [n for n in STANDARD if n != "arcing"],
+    [f"null{seed}" for seed in NULL_SEEDS] + list(STANDARD),
 )
 def test_what_the_floor_misses_on_heavy_wear_is_the_worn_pattern_moving(name):
-    """The noise floor under-states these surveys' measurement error by up to 3.2×.
+    """The noise floor under-states these surveys' measurement error by up to 3.6×.
 
     The cause: the worn pattern moves along the wire and the alignment follows it.
     The offsets the noise-free loss alone gives the campaigns
     (cwa.analysis.alignment.loss_induced_shift_m) must be where the alignment left
     them (0.1–0.5 m off the wire), to 0.03 m (measured: within 0.026 m), and with
     them as further misalignments the floor must match the whole survey's measurement
-    error within the issue's 20 % (measured 0.83–1.17×). The floor itself cannot use
-    them: they need the noise-free loss, which a survey does not have (see
-    cwa.compare.scores). Arcing is left out: its pits are narrower than a bin and the
-    floor misses their resampling error (1.55×, offsets within 0.02 m).
+    error within the issue's 20 % (measured 0.90–1.17×). The floor itself cannot
+    use them: they need the noise-free loss, which a survey does not have (see
+    cwa.compare.scores). Where the pattern stays (arcing, joule, running_direction) the
+    offsets are near 0 and the floor is the error either way.
     """
     result = _null(int(name[4:])) if name.startswith("null") else _result(name)
     for year, error in result.offset_error_m.items():

@@ -2,36 +2,34 @@
 
 Traffic both ways wears the pattern in place, so the alignment keeps to the wire and the
 survey's own noise floor is what its measurement error is, where the one-way trials of
-tests/test_hidden_effects.py under-state it by up to 3.2× (the worn pattern moving
+tests/test_hidden_effects.py under-state it by up to 3.6× (the worn pattern moving
 downstream). The base model has ``running_direction`` with its share fitted
 (:func:`cwa.trials.both_ways_trials`); a searched candidate runs both ways at that share.
 
-Measured (benchmarks/bench_hidden_effects.py ``--only both_ways``, 507 s, 2026-12-15;
-the base model at five speeds, :data:`cwa.trials.BOTH_WAYS_SPEED_COUNT`; both hidden
-effects meet every criterion of the issue, their premise also against the actual
-measurement error):
+Measured (benchmarks/bench_hidden_effects.py ``--both-ways``, 2026-12-15, with the floor
+of that day: part 2 from a band-limited estimate of the resampling error, part 3
+assuming 0.025 m; the base model at five speeds, :data:`cwa.trials.BOTH_WAYS_SPEED_COUNT`;
+both hidden effects meet every criterion of the issue, their premise also against the
+actual measurement error):
 
 * ``steady_arm_mass`` (6 kg at every arm, EN 50318 line, 1300 passes a month): share
-  3.3× the floor (4.0× the measurement error), ranked first, significant, held-out
-  RMSE 0.238 → 0.086 mm (−64 %) against a floor of 0.077 mm, truth 0.241 → 0.061 mm
-  (−75 %); measurement error over the floor 0.83 on the whole survey, 0.70 on the
-  held-out pair (its floor assumes each offset uncertain by 0.05 m where the alignment
-  misses by 0.001–0.033 m: with 0.025 m every pair is within 20 %);
+  3.7× the floor (4.0× the measurement error), ranked first, significant, held-out
+  RMSE 0.238 → 0.086 mm (−64 %) against a floor of 0.059 mm, truth 0.241 → 0.061 mm
+  (−75 %); measurement error over the floor 0.92 on the whole survey (0.83 with the
+  floor before 2026-12-15, which assumed each offset uncertain by 0.05 m where the
+  alignment misses by 0.001–0.033 m);
 * ``presag`` (the contact wire hung level where the line says 0.055 m of pre-sag,
-  1800 passes a month, measured 2026-12-15 with ``run_trial``, 43 s): share 3.26× the
-  floor and 4.76× the measurement error, ranked first, significant (0 m of pre-sag
-  kept), held-out RMSE 0.254 → 0.065 mm (−74 %) against a floor of 0.088 mm, truth
-  0.232 → 0.038 mm (−84 %). Its floor over-states the measurement error, 0.69× on the
-  whole survey and 0.66–0.72× per pair: part 3 assumes each offset uncertain by
-  0.05 m, the alignment misses by at most 0.025 m here; with 0.025 m the whole survey
-  is at 0.85 (a strict xfail below, since that default carries every calibrated
-  figure of the suite);
+  1800 passes a month): share 4.0× the floor and 4.8× the measurement error, ranked
+  first, significant (0 m of pre-sag kept), held-out RMSE 0.254 → 0.065 mm (−74 %)
+  against a floor of 0.069 mm, truth 0.232 → 0.038 mm (−84 %); measurement error over
+  the floor 0.83 on the whole survey (0.69 before 2026-12-15; campaigns within 0.016 m
+  of the wire, the white estimate 0.038 mm against the coach's 0.033 mm);
 * nulls (the Dutch line at 2000 passes a month, half reversed, seeds 601–605):
-  measurement error over the floor 0.88–1.10 on the whole survey (0.70–1.39 on the
-  held-out pair), campaigns within 0.022 m of the wire, no candidate significant in 25
-  fits. With three model speeds ``steady_arm_mass`` was significant on three of them
-  (seeds 603–605): the model's miss at the supports of a spread that six truth speeds
-  fill looked like a small mass at the arms.
+  measurement error over the floor 0.86–0.98 on the whole survey, campaigns within
+  0.022 m of the wire, no candidate significant in 25 fits. With three model speeds
+  ``steady_arm_mass`` was significant on three of them (seeds 603–605): the model's
+  miss at the supports of a spread that six truth speeds fill looked like a small mass
+  at the arms.
 """
 
 from __future__ import annotations
@@ -77,26 +75,12 @@ def test_the_hidden_effect_meets_every_criterion_on_a_line_run_both_ways(hidden)
     assert result.truth_falls, figures
 
 
-FLOOR_MISSES = {
-    "presag": (
-        "the floor over-states the measurement error (0.69): part 3 assumes 0.05 m of "
-        "offset uncertainty where the alignment misses by at most 0.025 m (0.85 with 0.025 m)"
-    ),
-}
-
-
 @pytest.mark.parametrize(
     "name",
-    [f"null{seed}" for seed in NULL_SEEDS]
-    + [
-        pytest.param(n, marks=pytest.mark.xfail(strict=True, reason=FLOOR_MISSES[n]))
-        if n in FLOOR_MISSES
-        else n
-        for n in TRIALS
-    ],
+    [f"null{seed}" for seed in NULL_SEEDS] + list(TRIALS),
 )
 def test_where_the_pattern_wears_in_place_the_floor_is_the_measurement_error(name):
-    # the issue's 20 %, over the whole survey (measured 0.83–1.10; pre-sag 0.69)
+    # the issue's 20 %, over the whole survey (measured 0.83–0.98)
     result = _null(int(name[4:])) if name.startswith("null") else _result(name)
     ratio = result.measurement_error_total_mm / result.floor_total_mm
     assert 0.8 <= ratio <= 1.2, ratio

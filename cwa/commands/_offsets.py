@@ -37,7 +37,7 @@ def add_offset_uncertainty_argument(p) -> None:
         default=None,
         metavar="M",
         help=f"uncertainty [m] of the offsets given with {OPTION}, for the noise floor "
-        "(default that of an estimated offset, a tenth of the bin)",
+        "(default that of an estimated offset, a twentieth of the bin)",
     )
 
 

@@ -13,43 +13,52 @@ the sum of three parts, for the campaigns k and k+1 of a pair:
    with weights (1 − f, f), f the fractional offset of the campaign's bins from the
    grid, which scales the variance by a(f) = (1 − f)² + f². The pair contributes
    s²·(a_k + a_{k+1}). s² is estimated from the data: the second difference along the
-   grid of the loss between two campaigns cancels every spatially coherent part of the
-   loss (anything that varies slowly over three bins), so its variance is s² times the
-   known gain g(f) of the filter [1, −2, 1] ∗ [1 − f, f], summed over both campaigns.
-   The variance is sigma-clipped at 4σ (scipy.stats.sigmaclip) so that the few growing
-   local irregularities, which are real wear, do not count as noise; a median absolute
+   grid of the difference of two campaigns cancels every spatially coherent part of
+   the loss (anything that varies slowly over three bins), so its variance is s² times
+   the known gain g(f) of the filter [1, −2, 1] ∗ [1 − f, f], summed over both
+   campaigns. It is taken twice: on the campaigns as resampled, and on their
+   band-limited values at the grid's bins (part 2; g = 6), which carry the white error
+   unchanged (a shift of all-pass gain) but not the error of resampling a campaign off
+   the grid's phase, although they ring beside pits narrower than a bin. The variance is
+   sigma-clipped at 4σ (scipy.stats.sigmaclip) so that the few growing local
+   irregularities, which are real wear, do not count as noise; a median absolute
    deviation would not do, since the differences of rounded values sit on a 0.1 mm
-   lattice. Whatever else reaches the second difference (resampling error, true
-   bin-scale wear) only adds to the estimate, so s² is the smallest estimate over all
-   pairs of campaigns (one coach, one rounding), and never below q²/12.
-   Heavy wear has bin-scale structure of its own (narrow worn spots), which the
-   spatial second difference cannot tell from noise. With three or more campaigns
-   the estimate also uses the second difference in time of three consecutive
-   campaigns, α·t_{k−1} − t_k + β·t_{k+1} (α, β the linear-interpolation weights of
-   their dates, α + β = 1), taken along the grid as before: it cancels, bin by bin,
-   any wear that grows steadily with time however sharp it is along the line, and
-   carries s²·(α²g_{k−1} + g_k + β²g_{k+1}) of white error. The synthetic coach
-   (:mod:`cwa.synth`) has s ≈ 0.034 mm, which both estimates find on moderately worn
-   surveys (0.033–0.036 mm); on the heavily worn four-campaign surveys of the
-   hidden-effect trials (:mod:`cwa.trials`) the spatial estimate gives 0.037–0.087 mm
-   and the combined one 0.035–0.080 mm (what remains is wear that does not grow
-   steadily). On the example surveys it changes nothing.
+   lattice. Whatever else reaches the second difference (resampling error, ringing,
+   true bin-scale wear) only adds to the estimate, so s² is the smallest estimate over
+   all pairs of campaigns, either way (one coach, one rounding), and never below
+   q²/12. Heavy wear has bin-scale structure of its own (narrow worn spots), which the
+   spatial second difference cannot tell from noise. With three or more campaigns the
+   estimate also uses the second difference in time of three consecutive campaigns,
+   α·t_{k−1} − t_k + β·t_{k+1} (α, β the linear-interpolation weights of their dates,
+   α + β = 1), taken along the grid as before: it cancels, bin by bin, any wear that
+   grows steadily with time however sharp it is along the line, and carries
+   s²·(α²g_{k−1} + g_k + β²g_{k+1}) of white error. The synthetic coach
+   (:mod:`cwa.synth`) has s ≈ 0.033 mm; the estimate is 0.035–0.048 mm on the trial
+   surveys of lines run both ways and on moderately worn one-way lines, 0.030–0.063 mm
+   on the heavily worn one-way trial surveys (:mod:`cwa.trials`): what remains is wear
+   that does not grow steadily.
 2. **Resampling error**: the overlap average of a campaign is a linear interpolation
-   of its bins, whose error is ≈ c(f)·δ²t with c(f) = f(1 − f)/2 and δ²t the second
-   difference of the thickness profile. In the pair the error is
-   c_k·δ²t_k − c_{k+1}·δ²t_{k+1}: for a profile whose shape persists it is
-   (c_k − c_{k+1})·δ²t and cancels when both campaigns sit at the same sub-bin phase;
-   a worn spot that deepens between the campaigns adds c_{k+1}·δ²(t_k − t_{k+1}).
-   Its mean square is taken bin by bin from the measured profiles, less the white
-   part (c_k²g_k + c_{k+1}²g_{k+1})·s² that the measured second differences carry.
+   of its bins. Its error E, bin by bin, is estimated as the overlap average less the
+   band-limited (Fourier) interpolation of the campaign's own bins at the grid's bins
+   (:mod:`cwa.compare.resampling_error`); the pair's is E_k − E_{k+1}. For a smooth
+   profile E is the curvature term f(1 − f)/2·δ²t; near the bins' Nyquist wavenumber,
+   where the narrow worn spots and arc pits of heavy wear put their variance, it is up
+   to twice that. For a profile whose shape persists the pair's error cancels when
+   both campaigns sit at the same phase; a worn spot that deepens between them adds
+   its own. Its mean square is kept bin by bin, less (on the mean) the white error
+   the estimate carries through the same operator, counted at the rounding's q²/12:
+   s² is an upper bound that heavy wear inflates, and taking it off would cancel the
+   estimate where it matters most (the rest of the synthetic coach's noise adds
+   ≲ 1 % to a pair's floor).
 3. **Alignment error**: a residual error δ of an estimated offset reads a campaign δ
    along the wire. Resampling by overlap interpolates linearly between bins, so the
    error is (δ/dx)·(t[i ± 1] − t[i]), the one-sided step of the campaign's own profile
-   on the side δ points to. With an uncertainty σ_δ per campaign of unknown sign (0
-   for the reference campaign, whose offset is 0 by definition) each campaign of the
-   pair contributes (σ_δ/dx)² times the mean of its two squared one-sided steps, less
-   their white part. A central gradient would halve the error at a sharp step, and
-   heavy wear is full of them: on the survey of a null trial (:mod:`cwa.trials`,
+   on the side δ points to. With an uncertainty σ_δ per campaign of unknown sign
+   (:data:`SHIFT_UNCERTAINTY_BINS`, the alignment's error where the pattern stays on
+   the wire; 0 for the reference campaign, whose offset is 0 by definition) each
+   campaign of the pair contributes (σ_δ/dx)² times the mean of its two squared
+   one-sided steps, less their white part. A central gradient would halve the error at
+   a sharp step, and heavy wear is full of them: on the survey of a null trial (:mod:`cwa.trials`,
    seed 601), told its true offset errors (0.08–0.19 m), the one-sided steps give
    0.6–0.8 of the error those offsets cause (correlation 0.7–0.9), the central
    gradient 0.5–0.6 (0.8). The remainder is second order: a misplaced campaign's own
@@ -59,36 +68,34 @@ Parts 2 and 3 are kept per bin (:class:`PairNoise`), since they are largest at s
 features such as local irregularities, and they are shared by neighbouring bins; the
 pair's noise floor is the RMS over its bins.
 
-On the bundled synthetic surveys (:func:`cwa.example_data.make_example_survey`) this
-formula matches the RMS of (measured − true) yearly loss to within −8 % … +13 % on
-every pair of 36 surveys tried (six seeds × six sets of campaign offsets; a subset is in
-tests/test_compare_scores.py); rounding alone would give
-0.1/√6 ≈ 0.041 mm for two unresampled campaigns.
+On the bundled synthetic surveys (:func:`cwa.example_data.make_example_survey`) the
+RMS of (measured − true) yearly loss is 0.90–1.08 times this floor on every pair of 36
+surveys tried (six seeds × six sets of campaign offsets; a subset is in
+tests/test_compare_scores.py); rounding alone would give 0.1/√6 ≈ 0.041 mm for two
+unresampled campaigns.
 
 **Where it holds and where not** (measured on synthetic surveys, whose actual error is
 known; the figures, and every lead measured and left out, are in docs/noise-floor.md):
 
-* Within 20 % on the bundled example surveys, on lines whose traffic runs both ways
-  even at 0.7 mm a year (0.83–1.10 on six surveys, tests/test_hidden_effects_both_ways.py),
-  and on one-way lines up to ≈ 0.45 mm a year.
+* With the campaigns at their true offsets (parts 1 and 2 alone), within 20 % of the
+  whole survey's error on 20 of the 21 hidden-effect and null trial surveys of
+  :mod:`cwa.trials` (0.83–1.06; 0.74 with a second pantograph).
+* With estimated offsets, within 20 % on the example surveys, on every trial survey
+  whose worn pattern stays in place: the lines run both ways (0.83–0.98 on seven
+  surveys at up to 0.7 mm a year, tests/test_hidden_effects_both_ways.py) and the
+  one-way arcing, joule and running-direction surveys (1.03, 0.98, 0.90), and on
+  one-way lines up to ≈ 0.4 mm a year (0.99 at 0.27 and 1.08 at 0.37 mm a year).
 * Under heavy one-way wear the worn pattern moves downstream from year to year (a worn
   spot raises the force just after it) and the correlation alignment follows the
   pattern, not the wire; nothing in the thickness alone tells that movement from a
-  campaign offset, so the floor under-states: 1.25–1.74× on five null trials at
-  0.73 mm a year. With the offsets the noise-free loss alone causes
-  (:func:`cwa.analysis.alignment.loss_induced_shift_m`, passed as
-  ``relative_shift_m``) it matches again (0.83–1.17× on thirteen of fourteen trial
-  surveys, the arcing one's pits below aside), so the formula is right and what a real
-  survey lacks is the noise-free loss. The comparison reports a second floor with the
-  base model's forecast of the movement
-  (:func:`cwa.compare.alignment_check.forecast_alignment_check`) and notes the pairs it
-  raises by more than 20 % (:func:`cwa.compare.alignment_check.checked_floor_notes`).
-* Arc pits narrower than a bin carry resampling error the curvature of part 2 misses
-  (1.5× on the arcing trial's survey).
-* Where heavy wear stays in place the floor can over-state (0.69 on the pre-sag survey
-  of a line run both ways): bin-scale wear that does not grow steadily raises the white
-  estimate, and the assumed offset uncertainty (:data:`SHIFT_UNCERTAINTY_BINS`)
-  exceeds the alignment's actual error there.
+  campaign offset, so the floor under-states: 1.34–1.70× on five null trials at
+  0.73 mm a year, 1.3 at 0.5 mm a year. With the offsets the noise-free loss alone
+  causes (:func:`cwa.analysis.alignment.loss_induced_shift_m`, passed as
+  ``relative_shift_m``) it matches again (0.89–1.17× on all fourteen one-way trial
+  surveys), so the formula is right and what a real survey lacks is the noise-free
+  loss. The comparison reports a second floor with the base model's forecast of the
+  movement (:func:`cwa.compare.alignment_check.forecast_alignment_check`) and notes the
+  pairs it raises by more than 20 % (:func:`cwa.compare.alignment_check.checked_floor_notes`).
 """
 
 from __future__ import annotations
@@ -102,16 +109,22 @@ from scipy.ndimage import uniform_filter1d
 from scipy.stats import sigmaclip
 
 from cwa.analysis.alignment import AlignedSeries
+from cwa.compare.resampling_error import resampling_error_mm, white_gain
 from cwa.errors import InputError
 
 SURVEY_RESOLUTION_MM = 0.1
 #: Default residual uncertainty of an estimated campaign offset, as a share of the bin
-#: length [assumed]: 0.05 m for 0.5 m bins, about three times the RMS error (≈ 0.016 m)
-#: of the correlation alignment on the synthetic example surveys.
-SHIFT_UNCERTAINTY_BINS = 0.1
+#: length [assumed]: 0.025 m for 0.5 m bins, 1.5 times the RMS error (≈ 0.016 m, at
+#: most 0.039 m) of the correlation alignment on the synthetic example surveys, and
+#: above its errors (≤ 0.033 m) on the trial surveys whose worn pattern stays in place.
+#: Where the pattern moves along the wire the alignment errs by more; part 3 does not
+#: pretend to know by how much (module docstring).
+SHIFT_UNCERTAINTY_BINS = 0.05
 #: Sigma-clipping bound of the second-difference variance [σ].
 CLIP_SIGMA = 4.0
 _SECOND_DIFFERENCE = np.array([1.0, -2.0, 1.0])
+#: White-variance gain of the second difference [1, −2, 1] [-].
+_WHITE_GAIN = float(np.sum(_SECOND_DIFFERENCE**2))
 
 
 @dataclass(frozen=True)
@@ -303,12 +316,14 @@ def _grid_phase(series: AlignedSeries, year: int) -> float:
     return float(np.median(r - np.round(r)) % 1.0)
 
 
-def _gains(f: float) -> tuple[float, float, float]:
-    """Variance gain a, second-difference gain g and interpolation factor c of phase f."""
-    weights = np.array([1.0 - f, f])
-    a = float(np.sum(weights**2))
-    g = float(np.sum(np.convolve(_SECOND_DIFFERENCE, weights) ** 2))
-    return a, g, 0.5 * f * (1.0 - f)
+def _variance_gain(f: float) -> float:
+    """Variance gain (1 − f)² + f² of white bin error resampled at phase f [-]."""
+    return (1.0 - f) ** 2 + f**2
+
+
+def _second_difference_gain(f: float) -> float:
+    """White-variance gain of the second difference of a campaign resampled at phase f."""
+    return float(np.sum(np.convolve(_SECOND_DIFFERENCE, [1.0 - f, f]) ** 2))
 
 
 def _step_gain(f: float) -> float:
@@ -353,13 +368,14 @@ def _clipped_variance(values: np.ndarray) -> float:
     return float(np.var(sigmaclip(values, CLIP_SIGMA, CLIP_SIGMA).clipped))
 
 
-def _temporal_estimates(series: AlignedSeries, gains) -> list[float]:
+def _temporal_estimates(series: AlignedSeries, profiles: np.ndarray, gains) -> list[float]:
     """White-variance estimates [mm²] from the second difference in time and along the grid.
 
-    One per three consecutive campaigns (module docstring, part 1); none with fewer
-    than three campaigns or with campaigns on the same date.
+    One per three consecutive campaigns (module docstring, part 1), on ``profiles``
+    (n_years, n_bins), whose second differences carry ``gains`` (by year) times the
+    white variance; none with fewer than three campaigns or with campaigns on the same
+    date.
     """
-    thickness = series.avg_thickness_mm
     epochs = np.asarray(series.epoch_years, dtype=float)
     years = [int(y) for y in series.years]
     out = []
@@ -369,14 +385,8 @@ def _temporal_estimates(series: AlignedSeries, gains) -> list[float]:
             continue
         alpha = float((epochs[k + 1] - epochs[k]) / span)
         beta = 1.0 - alpha
-        steady = _second_difference(
-            alpha * thickness[k - 1] - thickness[k] + beta * thickness[k + 1]
-        )
-        g = (
-            alpha**2 * gains[years[k - 1]][1]
-            + gains[years[k]][1]
-            + beta**2 * gains[years[k + 1]][1]
-        )
+        steady = _second_difference(alpha * profiles[k - 1] - profiles[k] + beta * profiles[k + 1])
+        g = alpha**2 * gains[years[k - 1]] + gains[years[k]] + beta**2 * gains[years[k + 1]]
         out.append(_clipped_variance(steady) / g)
     return out
 
@@ -403,7 +413,7 @@ def yearly_loss_noise_floor(
     shift_uncertainty_m : float or mapping of int to float, optional
         Residual uncertainty of each campaign offset [m]: one value for every campaign,
         or values by year (e.g. for offsets the user gave, ``given_years`` of the
-        series); a campaign without one gets the default, a tenth of the bin length.
+        series); a campaign without one gets the default, a twentieth of the bin length.
     relative_shift_m : mapping of int to float, optional
         A further misalignment of each campaign against the one before [m], by the
         later campaign's year (e.g. :func:`cwa.compare.alignment_check.forecast_alignment_check`);
@@ -438,24 +448,33 @@ def yearly_loss_noise_floor(
     rounding_var = resolution_mm**2 / 12.0
     thickness = series.avg_thickness_mm
     phases = {y: _grid_phase(series, y) for y in years}
-    gains = {y: _gains(f) for y, f in phases.items()}
+    gains = {y: _variance_gain(f) for y, f in phases.items()}
     step_gains = {y: _step_gain(f) for y, f in phases.items()}
+    resampling = {y: resampling_error_mm(series, y) for y in years}
     # misalignments the shift estimate cannot see (the worn pattern moving along the
     # wire): campaign y off the wire by G_y = Σ δ since the reference, δ each campaign's
     # offset against the one before
     relative = relative_shift_m or {}
     offsets = np.cumsum([0.0] + [float(relative.get(y, 0.0)) for y in years[1:]])
     cumulative = dict(zip(years, offsets.tolist(), strict=True))
-    # One white error for the whole survey (one coach, one rounding): resampling error
-    # and true bin-scale wear only add to each pair's estimate, so the smallest
-    # estimate over all campaign pairs is the least contaminated.
-    estimates = [
-        _clipped_variance(_second_difference(thickness[i] - thickness[j]))
-        / (gains[years[i]][1] + gains[years[j]][1])
-        for i in range(len(years))
-        for j in range(i + 1, len(years))
-    ]
-    estimates += _temporal_estimates(series, gains)
+    # One white error for the whole survey (one coach, one rounding). Whatever else
+    # reaches a second difference only adds to its estimate, so the smallest estimate
+    # is the least contaminated. They are taken on the campaigns as resampled and on
+    # their band-limited values at the grid's bins, which carry the white error
+    # unchanged (an all-pass shift) but not the error of resampling a campaign off the
+    # grid's phase, although they ring beside pits narrower than a bin.
+    bands = np.stack([thickness[k] - resampling[y][0] for k, y in enumerate(years)])
+    unit = dict.fromkeys(years, _WHITE_GAIN)
+    second = {y: _second_difference_gain(f) for y, f in phases.items()}
+    estimates = []
+    for profiles, g in ((thickness, second), (bands, unit)):
+        estimates += [
+            _clipped_variance(_second_difference(profiles[i] - profiles[j]))
+            / (g[years[i]] + g[years[j]])
+            for i in range(len(years))
+            for j in range(i + 1, len(years))
+        ]
+        estimates += _temporal_estimates(series, profiles, g)
     s2 = max(rounding_var, float(np.nanmin(estimates)) if np.isfinite(estimates).any() else 0.0)
     losses = yearly_loss_mm(series)
     pairs = []
@@ -467,18 +486,22 @@ def yearly_loss_noise_floor(
             raise InputError(
                 f"campaigns {y0} and {y1} share only {n} measured bins; need at least 5"
             )
-        a0, g0, c0 = gains[y0]
-        a1, g1, c1 = gains[y1]
+        a0 = gains[y0]
+        a1 = gains[y1]
         profile = thickness[k]
-        curvature_error = c0 * _second_difference(profile) - c1 * _second_difference(
-            thickness[k + 1]
-        )
-        # the white part of the measured second differences is noise, not shape
-        resampling_var = np.maximum(
-            0.0,
-            np.where(np.isfinite(curvature_error), curvature_error**2, 0.0)
-            - (c0**2 * g0 + c1**2 * g1) * s2,
-        )
+        (e0, f0), (e1, f1) = resampling[y0], resampling[y1]
+        estimate = e0 - e1
+        known = np.isfinite(estimate) & measured
+        squared = np.where(known, estimate**2, 0.0)
+        # the estimate carries the campaigns' white error through the same operator, and
+        # that error is part 1's. Only the rounding's share of it is taken off, the part
+        # surely there: s² is an upper bound that heavy wear inflates (part 1), which would
+        # cancel the estimate where it matters most. The mean is taken off, not each bin's
+        # (clipped at zero where the estimate is small, that would bias it up).
+        white_part = (white_gain(f0) + white_gain(f1)) * rounding_var
+        mean_square = float(squared[known].mean()) if known.any() else 0.0
+        keep = max(0.0, 1.0 - white_part / mean_square) if mean_square > 0 else 0.0
+        resampling_var = squared * keep
         # A residual offset δ moves a bin-resampled campaign by linear interpolation
         # between neighbouring bins: its error is (δ/dx)·(t[i±1] − t[i]), the side set
         # by the sign of δ. For an unknown sign the mean square is the mean of the two
