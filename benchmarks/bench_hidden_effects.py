@@ -11,6 +11,40 @@ loss alone moves it (:func:`cwa.analysis.alignment.loss_induced_shift_m`), the f
 with those offsets and the share against the measurement error; every candidate's
 ΔRMSE, two bootstrap SE and ΔBIC; and the wall time.
 
+Measured on 2026-12-15 with the floor of that day (part 2 from a band-limited estimate
+of the resampling error, part 3 assuming 0.025 m; docs/noise-floor.md), ``--both-ways``,
+2401 s in all on two cores, the first trials beside other work:
+
+* ``arcing`` 2.1× the floor (below the premise: arc pits narrower than a bin leave a
+  resampling error that grows with them), rank 1, significant: 0.293 → 0.144 mm
+  (−51 %), floor 0.109 (1.33×); truth 0.258 → 0.098 (−62.0 %).
+* ``joule`` 3.5×, rank 1, significant: 0.154 → 0.054 mm (−65 %), floor 0.054; truth
+  0.148 → 0.023 (−85 %). All criteria met.
+* ``running_direction`` 4.1×: 0.265 → 0.085 (−68 %), floor 0.062; truth 0.256 → 0.072
+  (−72 %). All criteria met.
+* ``steady_arm_mass`` 3.6×: 0.209 → 0.089 (−58 %), floor 0.067; truth 0.205 → 0.058
+  (−72 %). All criteria met.
+* ``presag`` 4.9×: 0.183 → 0.095 (−48 %), floor 0.044 (2.17×, the held-out pair's
+  measurement error 0.080: the pattern moving); truth 0.167 → 0.035 (−79 %).
+* ``concentrated_mass`` 2.9×: 0.187 → 0.077 (−59 %), floor 0.052; truth −66 %.
+* ``second_pantograph`` 4.1×: −14 %; ``speed_spread`` 4.9×: −19 % (the alignment
+  following the moving pattern, measurement errors 4.9× and 2.6× the floor).
+* removal (13 kg): 5 failures, the nearest 2.4 m from the mass, the largest 2.4 m
+  downstream of it; no candidate significant. mass: the search keeps 313.25 m and
+  14.1 kg, ranked first, not significant.
+* nulls: 0 significant of 30 fits.
+* whole survey, measurement error over the floor: 1.03 (arcing), 0.98 (joule), 0.90
+  (running_direction), 1.35 (steady_arm_mass), 1.72 (presag), 1.31
+  (concentrated_mass), 3.60 (second_pantograph), 2.37 (speed_spread), 1.18 (removal),
+  1.34–1.70 (nulls 601–605); with the offsets the truth's loss alone gives the
+  campaigns, 0.89–1.17 on all of them.
+* both ways: ``steady_arm_mass`` 3.7×: 0.238 → 0.086 (−64 %), floor 0.059, truth −75 %;
+  ``presag`` 4.0×: 0.254 → 0.065 (−74 %), floor 0.069, truth −84 %; whole survey 0.92
+  and 0.83; nulls 0.86–0.98, 0 significant of 25 fits.
+
+With the floor before 2026-12-15 (part 2 from the curvature term, part 3 assuming
+0.05 m):
+
 Whole survey, measured on 2026-12-15 (752 s in all): measurement error over floor 0.97
 (joule), 0.83 (running_direction), 1.29 (steady_arm_mass), 1.52 (presag), 1.55
 (arcing), 1.22 (concentrated_mass), 3.20 (second_pantograph), 2.02 (speed_spread),
