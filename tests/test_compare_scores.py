@@ -209,30 +209,43 @@ def test_white_error_is_found_under_sharp_wear_that_grows_steadily():
     assert floor.white_mm == pytest.approx(s, rel=0.1)
 
 
-def test_resampling_error_of_a_worn_spot_that_deepens_between_campaigns():
-    # A new flat wire, then worn dips, measured by bins half a bin off the grid:
-    # resampling the second campaign by overlap misses the dips' curvature. The first
+@pytest.mark.parametrize(
+    "width_m, offset_m, tolerance",
+    [
+        # exact below the bins' Nyquist wavenumber (measured 1.00 and 1.00)
+        (0.8, 0.25, 0.02),
+        (0.8, 0.1, 0.02),
+        # σ = 0.3 m dips (1.2 m across) reach near that wavenumber: measured 1.04, 1.00
+        (0.3, 0.25, 0.1),
+        (0.3, 0.1, 0.1),
+    ],
+)
+def test_resampling_error_of_a_worn_spot_that_deepens_between_campaigns(
+    width_m, offset_m, tolerance
+):
+    # A new flat wire, then worn dips at random places, measured by bins off the grid:
+    # resampling the second campaign by overlap misses the dips' shape. The first
     # profile is flat, so a floor built on its shape alone would see no resampling
     # error at all; the floor's resampling part must match the actual error (the only
-    # error here: no noise, no rounding, no misalignment).
+    # error here: no noise, no rounding, no misalignment). The curvature term c·δ²t that
+    # part 2 used before gave 0.82 of it at σ = 0.8 m and 0.74 at 0.6 m. Narrower dips
+    # put variance above the bins' Nyquist wavenumber, which no estimate from the bins
+    # sees: measured 0.94–1.04 at σ = 0.2 m, 0.79–0.91 at 0.1 m on these dips (0.69–0.98
+    # on other random draws).
     dx, fine = 0.5, 0.005
     xf = np.arange(0.0, 300.0, fine) + fine / 2
-    # σ = 0.8 m: dips 3.2 m across (±2σ). The model c·δ²t is the second-order Taylor
-    # term, on the resampled (smoothed) profile; it holds to the issue's 20 % down to
-    # this width (0.82× measured) and under-estimates narrower dips (0.74× at σ = 0.6 m).
-    worn = 12.0 - sum(
-        0.4 * np.exp(-0.5 * ((xf - c) / 0.8) ** 2) for c in np.arange(10.0, 290.0, 15.0)
-    )
+    centres = np.random.default_rng(3).uniform(10.0, 290.0, 40)
+    worn = 12.0 - sum(0.4 * np.exp(-0.5 * ((xf - c) / width_m) ** 2) for c in centres)
 
-    def bins(offset_m):
-        edges = np.arange(offset_m, 300.0 - dx, dx)
-        index = np.floor((xf - offset_m) / dx).astype(int)
+    def bins(shift_m):
+        edges = np.arange(shift_m, 300.0 - dx, dx)
+        index = np.floor((xf - shift_m) / dx).astype(int)
         ok = (index >= 0) & (index < edges.size)
         counts = np.bincount(index[ok], None, edges.size)
         return edges + dx / 2, np.bincount(index[ok], worn[ok], edges.size) / counts
 
     grid, true_worn = bins(0.0)
-    moved, measured = bins(0.25)
+    moved, measured = bins(offset_m)
     flat = np.full(grid.size, 12.0)
     series = align_series(
         {2020: grid, 2021: moved},
@@ -246,8 +259,8 @@ def test_resampling_error_of_a_worn_spot_that_deepens_between_campaigns():
     on = (index < grid.size) & np.isclose(grid[np.minimum(index, grid.size - 1)], series.position_m)
     error = yearly_loss_mm(series)[0, on] - (12.0 - true_worn)[index[on]]
     actual = float(np.sqrt(np.nanmean(error**2)))
-    assert actual > 0.004  # the resampling error is there to be found
-    assert pair.resampling_mm == pytest.approx(actual, rel=0.2)
+    assert actual > 0.003  # the resampling error is there to be found
+    assert pair.resampling_mm == pytest.approx(actual, rel=tolerance)
 
 
 def test_a_campaign_offset_uncertainty_given_by_year_changes_only_the_pairs_of_that_year():
