@@ -59,8 +59,9 @@ ranked first and significant, it meets both cuts (0.187 → 0.077 mm, −59 %, t
 but misses the premise, with a share of 2.9× the floor (a strict xfail; a heavier mass
 or more traffic raises the floor with the share, :func:`cwa.trials.standard_trials`).
 ``second_pantograph`` and ``speed_spread``, the dynamic effects tried first, are kept
-as trials too. They miss the cuts; they are strict xfails with the measured figures,
-so that a fix shows as an XPASS.
+as trials too. They miss the cuts; ``second_pantograph`` is a strict xfail with the
+measured figures, so that a fix shows as an XPASS, and ``speed_spread`` is run by the
+bench only (:data:`BENCH_ONLY`).
 
 The arcing scenario (every truth RMSE here is taken over the bins of the RMSE
 against the measurement, those the held-out pair measures: 707 of the 720 where the
@@ -151,7 +152,12 @@ from cwa.trials import mass_trial, null_trials, removal_trial, run_trial, standa
 
 pytestmark = pytest.mark.slow
 
-STANDARD = {t.hidden: t for t in standard_trials()}
+#: The suite runs every standard trial but ``speed_spread``, which misses the cuts
+#: (above): the suite must stay under 30 minutes. ``benchmarks/bench_hidden_effects.py``
+#: runs it and prints its figures. ``second_pantograph`` misses them too but shows the
+#: alignment check at work (the last test).
+BENCH_ONLY = ("speed_spread",)
+STANDARD = {t.hidden: t for t in standard_trials() if t.hidden not in BENCH_ONLY}
 
 _ALIGNMENT = (
     "heavy traffic: the wear pattern migrates downstream and the alignment follows it "
@@ -160,7 +166,6 @@ _ALIGNMENT = (
 )
 CUT_MISSES = {
     "second_pantograph": _ALIGNMENT.format(4.9, 14, 29),
-    "speed_spread": _ALIGNMENT.format(2.6, 19, 32),
     "presag": (
         "heavy traffic: the pattern moves and the alignment follows it; the held-out "
         "floor (0.044 mm) under-states its measurement error (0.080 mm), so the RMSE "
