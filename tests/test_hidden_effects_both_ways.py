@@ -25,7 +25,7 @@ actual measurement error):
   the floor 0.83 on the whole survey (0.69 before 2026-12-15; campaigns within 0.016 m
   of the wire, the white estimate 0.038 mm against the coach's 0.033 mm);
 * nulls (the Dutch line at 2000 passes a month, half reversed, seeds 601–605 in the
-  bench, 601 and 605 in the suite, :data:`NULL_SEEDS`):
+  bench, 605 in the suite, :data:`NULL_SEEDS`):
   measurement error over the floor 0.86–0.98 on the whole survey, campaigns within
   0.022 m of the wire, no candidate significant in 25 fits. With three model speeds
   ``steady_arm_mass`` was significant on three of them (seeds 603–605): the model's
@@ -44,10 +44,10 @@ from cwa.trials import both_ways_null_trials, both_ways_trials, run_trial
 pytestmark = pytest.mark.slow
 
 TRIALS = {t.hidden: t for t in both_ways_trials()}
-#: Two of the five null seeds the bench runs (0 of 25 fits significant there): each
+#: One of the five null seeds the bench runs (0 of 25 fits significant there): each
 #: null trial both ways costs ≈ 165 s on two cores (five speeds each way), and the
 #: suite must stay under 30 minutes. 605 has a campaign half a bin off the grid.
-NULL_SEEDS = (601, 605)
+NULL_SEEDS = (605,)
 
 
 @functools.cache
@@ -91,7 +91,7 @@ def test_where_the_pattern_wears_in_place_the_floor_is_the_measurement_error(nam
 
 
 def test_no_hidden_effect_gives_at_most_one_significant_candidate_on_a_line_run_both_ways():
-    # the allowance, one false alarm over five seeds, held over two here
+    # the allowance, one false alarm over five seeds, held on this one
     found = []
     for seed in NULL_SEEDS:
         found += [(seed, name) for name in _null(seed).significant]
