@@ -82,7 +82,7 @@ known; the figures, and every lead measured and left out, are in docs/noise-floo
   :mod:`cwa.trials` (0.83–1.06; 0.74 with a second pantograph).
 * With estimated offsets, within 20 % on the example surveys, on every trial survey
   whose worn pattern stays in place: the lines run both ways (0.83–0.98 on seven
-  surveys at up to 0.7 mm a year, tests/test_hidden_effects_both_ways.py) and the
+  surveys at up to 0.7 mm a year, benchmarks/bench_hidden_effects.py) and the
   one-way arcing, joule and running-direction surveys (1.03, 0.98, 0.90), and on
   one-way lines up to ≈ 0.4 mm a year (0.99 at 0.27 and 1.08 at 0.37 mm a year).
 * Under heavy one-way wear the worn pattern moves downstream from year to year (a worn
