@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from test_resampling_error import binned_pair
 
 from cwa.analysis.alignment import align_series
 from cwa.compare.scores import loss_scores, yearly_loss_mm, yearly_loss_noise_floor
@@ -232,32 +233,14 @@ def test_resampling_error_of_a_worn_spot_that_deepens_between_campaigns(
     # put variance above the bins' Nyquist wavenumber, which no estimate from the bins
     # sees: measured 0.94–1.04 at σ = 0.2 m, 0.79–0.91 at 0.1 m on these dips (0.69–0.98
     # on other random draws).
-    dx, fine = 0.5, 0.005
-    xf = np.arange(0.0, 300.0, fine) + fine / 2
     centres = np.random.default_rng(3).uniform(10.0, 290.0, 40)
-    worn = 12.0 - sum(0.4 * np.exp(-0.5 * ((xf - c) / width_m) ** 2) for c in centres)
 
-    def bins(shift_m):
-        edges = np.arange(shift_m, 300.0 - dx, dx)
-        index = np.floor((xf - shift_m) / dx).astype(int)
-        ok = (index >= 0) & (index < edges.size)
-        counts = np.bincount(index[ok], None, edges.size)
-        return edges + dx / 2, np.bincount(index[ok], worn[ok], edges.size) / counts
+    def worn(x):
+        return 12.0 - sum(0.4 * np.exp(-0.5 * ((x - c) / width_m) ** 2) for c in centres)
 
-    grid, true_worn = bins(0.0)
-    moved, measured = bins(offset_m)
-    flat = np.full(grid.size, 12.0)
-    series = align_series(
-        {2020: grid, 2021: moved},
-        {2020: flat, 2021: measured},
-        {2020: flat, 2021: measured},
-        max_shift_m=0.0,
-        sampling_interval_m=dx,
-    )
+    series, truth = binned_pair(worn, offset_m)
     pair = yearly_loss_noise_floor(series, resolution_mm=1e-4, shift_uncertainty_m=0.0).pairs[0]
-    index = np.searchsorted(grid, series.position_m - 1e-9)
-    on = (index < grid.size) & np.isclose(grid[np.minimum(index, grid.size - 1)], series.position_m)
-    error = yearly_loss_mm(series)[0, on] - (12.0 - true_worn)[index[on]]
+    error = yearly_loss_mm(series)[0] - (12.0 - truth)
     actual = float(np.sqrt(np.nanmean(error**2)))
     assert actual > 0.003  # the resampling error is there to be found
     assert pair.resampling_mm == pytest.approx(actual, rel=tolerance)

@@ -11,8 +11,12 @@ from cwa.compare.resampling_error import resampling_error_mm, white_gain
 DX = 0.5
 
 
-def _series(profile, offset_m, length_m=300.0):
-    """A flat reference campaign and one of ``profile`` binned ``offset_m`` off its grid."""
+def binned_pair(profile, offset_m, length_m=300.0):
+    """A flat reference campaign and one of ``profile`` binned ``offset_m`` off its grid.
+
+    Returns the aligned series and the profile's true bin averages on its grid [mm].
+    Also used by tests/test_compare_scores.py.
+    """
     fine = 0.005
     xf = np.arange(0.0, length_m, fine) + fine / 2
 
@@ -52,7 +56,9 @@ def test_the_estimate_is_the_resampling_error_of_a_profile_below_the_bins_nyquis
     # f(1 − f)/2·δ²t gives 0.6 of it. Measured: RMS within 0.4 %, correlation ≥ 0.997;
     # what is left is the harness's own binning on a 5 mm grid (a bin of 99 or 101
     # samples where floating point puts an edge), 1 % of the error at most.
-    series, truth = _series(lambda x: 12.0 - 0.3 * np.sin(2 * np.pi * x / wavelength_m), offset_m)
+    series, truth = binned_pair(
+        lambda x: 12.0 - 0.3 * np.sin(2 * np.pi * x / wavelength_m), offset_m
+    )
     error, _ = resampling_error_mm(series, 2021)
     actual = series.avg_thickness_mm[1] - truth
     middle = (series.position_m > 40.0) & (series.position_m < 260.0)
@@ -63,7 +69,7 @@ def test_the_estimate_is_the_resampling_error_of_a_profile_below_the_bins_nyquis
 
 
 def test_a_campaign_on_the_grid_has_no_resampling_error():
-    series, _ = _series(lambda x: 12.0 - 0.3 * np.sin(2 * np.pi * x / 3.7), 0.0)
+    series, _ = binned_pair(lambda x: 12.0 - 0.3 * np.sin(2 * np.pi * x / 3.7), 0.0)
     error, fraction = resampling_error_mm(series, 2021)
     assert fraction == pytest.approx(0.0, abs=1e-9) or fraction == pytest.approx(1.0)
     assert np.nanmax(np.abs(error)) < 1e-9
