@@ -107,7 +107,7 @@ from cwa.wire import wire_type
 ARC_K3_FACTOR = 1.0e6
 #: Range of the relative perturbation of uplift and current, drawn with a random sign [-].
 PERTURBATION_RANGE = (0.01, 0.04)
-#: Speeds drawn inside a spread [-].
+#: Speeds the truth draws inside a spread by default [-].
 N_TRUTH_SPEEDS = 3
 #: Speed difference that marks a reversed pass when there is no spread [km/h].
 REVERSE_SPEED_KEY_KMH = 1.0e-6
@@ -159,6 +159,11 @@ class TruthSettings:
         --height-irregularity RMS``).
     first_year : int
         Year label of the first campaign.
+    speed_count : int
+        Speeds the truth draws inside its spread, >= 1 (default
+        :data:`N_TRUTH_SPEEDS`; the evolution runs one simulation per speed and year).
+        Contact loss is so sensitive to speed that a few speeds leave a pattern of arcs
+        of their own (:mod:`cwa.trials`).
     """
 
     effects: tuple[str, ...]
@@ -175,6 +180,7 @@ class TruthSettings:
     presag_m: float | None = None
     height_irregularity_rms_mm: float = 0.0
     first_year: int = 2021
+    speed_count: int = N_TRUTH_SPEEDS
 
     def __post_init__(self) -> None:
         if not self.effects:
@@ -187,6 +193,10 @@ class TruthSettings:
             raise InputError(
                 f"the speed spread ({self.speed_spread_kmh:g} km/h) must be below the speed "
                 f"({self.speed_kmh:g} km/h)"
+            )
+        if not isinstance(self.speed_count, int) or self.speed_count < 1:
+            raise InputError(
+                f"the truth's speed count must be an integer >= 1, got {self.speed_count!r}"
             )
         if not isinstance(self.years, int) or self.years < 1:
             raise InputError(f"years must be an integer >= 1, got {self.years!r}")
@@ -331,7 +341,7 @@ def _draw_speeds(rng: np.random.Generator, truth: TruthSettings) -> np.ndarray:
     v, d = truth.speed_kmh, truth.speed_spread_kmh
     if d == 0:
         return np.array([v])
-    return np.sort(rng.uniform(v - d, v + d, N_TRUTH_SPEEDS))
+    return np.sort(rng.uniform(v - d, v + d, truth.speed_count))
 
 
 def _speed_mix(

@@ -175,6 +175,16 @@ def test_reverse_share_weights_and_direction():
     assert {v for v, r in calls if not r} == set(weights) - reverse
 
 
+def test_truth_speed_count_draws_that_many_speeds_inside_the_spread():
+    calls = []
+    made = _synth(truth=_truth(speed_count=7, years=1), simulator=_recording(calls))
+    speeds = np.array(made.truth.record["speeds_kmh"])
+    assert speeds.size == 7 and np.unique(speeds).size == 7
+    assert np.all((speeds > 145.0) & (speeds < 155.0))
+    assert made.truth.record["speed_weights"] == pytest.approx([1 / 7] * 7)
+    assert sorted(v for v, _ in calls) == pytest.approx(sorted(speeds))
+
+
 def test_reverse_without_spread_keeps_directions_apart():
     calls = []
     truth = _truth(reverse_share=0.5, speed_spread_kmh=0.0, years=1)
@@ -264,6 +274,7 @@ def test_height_irregularity_reaches_every_simulation_and_the_record():
         (dict(steady_arm_mass_kg=-1.0), "steady-arm mass"),
         (dict(presag_m=-0.01), "pre-sag"),
         (dict(presag_m=float("nan")), "pre-sag"),
+        (dict(speed_count=0), "speed count"),
     ],
 )
 def test_bad_truth_settings(overrides, message):
