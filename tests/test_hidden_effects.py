@@ -57,15 +57,21 @@ benchmarks/bench_hidden_effects.py --both-ways`` on 2026-12-15:
   (0.13 and 0.09 mm of its 0.14 and 0.11 mm per pair on seed 501) grows with the arc
   loss, and the share is about 2.4× it at any k3. The arc loss sits in some fifteen pits
   of 1.5–2 mm a year, one to three bins wide, with 13 % of its variance above half the
-  bins' Nyquist wavenumber; averaged over 1–2 m blocks the ratio does not rise
-  (2.13, 2.06, 1.92 at 1, 1.5 and 2 m). Measured on 2026-12-15 on seed 501 to widen
-  the pits (``TruthSettings.speed_count`` sets the truth's speeds): nine truth speeds
-  instead of three 2.24× (cut 49 %, truth 58 %); nine with 3.5 or 4 mm of irregularity
-  2.41× and 2.38× (both found, cuts 54 % and 58 %, truth 63 % and 64 %: with three
-  truth speeds the 4 mm truth's arcs were not found); traffic at 200 ± 10 km/h, truth
-  and model, 2.28×; 230 and 250 km/h 1.53× and 2.01× and not found; the EN 50318 line
-  at 300 km/h (one strip, every contact loss an arc) 1.68×, with a white estimate of
-  0.082 mm that the pits raise too.
+  bins' Nyquist wavenumber. Their measurement error does average down over blocks of
+  bins, faster than the share: share over the actual error 2.04, 2.79, 3.69 and 4.16 for
+  the mean loss of 0.5, 1, 1.5 and 2 m blocks (RMSE before → after 0.293 → 0.144, 0.262
+  → 0.117, 0.246 → 0.103, 0.212 → 0.086 mm with the fit on bins), so a comparison scored
+  on 1.5–2 m blocks would meet the premise; it would need a floor of block means that
+  averages the coherent part down as the error does (the window mean of
+  :meth:`cwa.compare.scores.PairNoise.window_mean_mm`, which the failure list uses,
+  takes its RMS and does not: 0.117–0.108 mm at 1–2 m), and was not built. Measured on
+  2026-12-15 on seed 501 to widen the pits (``TruthSettings.speed_count`` sets the
+  truth's speeds): nine truth speeds instead of three 2.24× (cut 49 %, truth 58 %); nine
+  with 3.5 or 4 mm of irregularity 2.41× and 2.38× (both found, cuts 54 % and 58 %,
+  truth 63 % and 64 %: with three truth speeds the 4 mm truth's arcs were not found);
+  traffic at 200 ± 10 km/h, truth and model, 2.28×; 230 and 250 km/h 1.53× and 2.01× and
+  not found; the EN 50318 line at 300 km/h (one strip, every contact loss an arc) 1.68×,
+  with a white estimate of 0.082 mm that the pits raise too.
 
 ``concentrated_mass``, the second dynamic effect tried before ``presag``, is kept:
 ranked first and significant, it meets both cuts (0.187 → 0.077 mm, −59 %, truth −66 %)
