@@ -17,7 +17,13 @@ of the resampling error, part 3 assuming 0.025 m; docs/noise-floor.md), ``--both
 
 * ``arcing`` 2.1× the floor (below the premise: arc pits narrower than a bin leave a
   resampling error that grows with them), rank 1, significant: 0.293 → 0.144 mm
-  (−51 %), floor 0.109 (1.33×); truth 0.258 → 0.098 (−62.0 %).
+  (−51 %), floor 0.109 (1.33×); truth 0.258 → 0.098 (−62.0 %). Since scored on 1.5 m
+  blocks (``--score-block-m 1.5``; ``--only arcing``, 76 s, measured the same day):
+  4.0× the floor of block means, rank 1, significant: 0.245 → 0.078 mm (−68 %),
+  floor 0.055 (1.43×); truth 0.228 → 0.055 (−76 %); whole survey error/floor 0.93.
+  All criteria met. On seeds 520–524 (run one by one): shares 3.5–4.9×, first and
+  significant on all five, every criterion met on 521, 522 and 524; 520 (after/floor
+  2.03, truth cut 51 %) and 523 (truth cut 56 %) miss.
 * ``joule`` 3.5×, rank 1, significant: 0.154 → 0.054 mm (−65 %), floor 0.054; truth
   0.148 → 0.023 (−85 %). All criteria met.
 * ``running_direction`` 4.1×: 0.265 → 0.085 (−68 %), floor 0.062; truth 0.256 → 0.072

@@ -50,7 +50,7 @@ from cwa.analysis.alignment import AlignedSeries, align_survey, loss_induced_shi
 from cwa.compare.dynamic import dynamic_effects
 from cwa.compare.effects import builtin_effects
 from cwa.compare.run import Comparison, compare_survey
-from cwa.compare.scores import loss_scores, yearly_loss_noise_floor
+from cwa.compare.scores import block_means, loss_scores, yearly_loss_noise_floor
 from cwa.compare.simulations import CompareCase
 from cwa.sim.presets import get_preset
 from cwa.survey import read_survey
@@ -94,6 +94,10 @@ class Trial:
         Speeds of the base model across its spread (``cwa compare --speed-count``).
     baseline : tuple of str
         Effects of the base model (``cwa compare --effects``).
+    score_block_m : float or None
+        Block length of the calibration and scores (``cwa compare --score-block-m``);
+        the share, the truth RMSE and the measurement error are then taken on the same
+        blocks. None: every bin.
     """
 
     hidden: str
@@ -105,6 +109,7 @@ class Trial:
     candidates: tuple[str, ...] | None = None
     speed_count: int = 3
     baseline: tuple[str, ...] = ("mechanical",)
+    score_block_m: float | None = None
 
 
 def twin_of(truth: TruthSettings, hidden: str) -> TruthSettings:
@@ -316,13 +321,15 @@ def run_trial(
         speed_count = trial.speed_count
     start = time.perf_counter()
     made = _synth(trial, trial.truth, workers)
+    bin_m = float(made.truth.position_m[1] - made.truth.position_m[0])
+    block = 1 if trial.score_block_m is None else round(trial.score_block_m / bin_m)
     share = float("nan")
     if trial.twin is not None:
         twin = _synth(trial, trial.twin, workers)
         difference = np.diff(made.truth.avg_loss_mm, axis=0) - np.diff(
             twin.truth.avg_loss_mm, axis=0
         )
-        share = float(np.sqrt(np.mean(difference**2)))
+        share = float(np.sqrt(np.mean(block_means(difference, block) ** 2)))
     with tempfile.TemporaryDirectory(dir=directory) as tmp:
         series = aligned_survey(made, Path(tmp), truth_offsets)
     comparison = compare_survey(
@@ -331,21 +338,29 @@ def run_trial(
         list(trial.baseline),
         candidates=trial.candidates,
         max_workers=workers,
+        score_block_m=trial.score_block_m,
     )
     base = comparison.final.result
     # the held-out RMSE against the truth is taken over the bins of the one against the
     # measurement: those the held-out pair measures (the grid's ends and the dropouts
-    # carry a prediction but no measurement to have calibrated or judged it on)
+    # carry a prediction but no measurement to have calibrated or judged it on), and on
+    # the comparison's blocks
     true = truth_on_series(made, series)
-    true_last = np.where(np.isfinite(comparison.measured_mm[-1]), true[-1], np.nan)
+    unmeasured = ~np.isfinite(comparison.measured_mm)
+    true_blocks = block_means(np.where(unmeasured, np.nan, true), block)
+
+    def truth_rmse(predicted_mm: np.ndarray) -> float:
+        predicted = block_means(np.where(unmeasured[-1], np.nan, predicted_mm[-1]), block)
+        return loss_scores(true_blocks[-1], predicted).rmse_mm
+
     names = [c.effect for c in comparison.candidates]
     rank = names.index(trial.hidden) + 1 if trial.hidden in names else None
     after = truth_after = float("nan")
     if rank is not None:
         hidden = comparison.candidates[rank - 1].result
         after = hidden.scores.rmse_mm
-        truth_after = loss_scores(true_last, hidden.predicted_mm[-1]).rmse_mm
-    error = comparison.measured_mm - true
+        truth_after = truth_rmse(hidden.predicted_mm)
+    error = block_means(comparison.measured_mm, block) - true_blocks
     offset_error = {
         int(y): float(series.shift_m[int(y)] - made.truth.shift_m.get(int(y), 0.0))
         for y in series.years
@@ -359,24 +374,29 @@ def run_trial(
     return TrialResult(
         trial=trial,
         share_mm=share,
-        floor_total_mm=float(comparison.noise.total_mm),
-        floor_mm=float(comparison.noise.pair_mm[-1]),
+        floor_total_mm=float(comparison.floor_total_mm),
+        floor_mm=float(comparison.floor_pair_mm[-1]),
         rank=rank,
         significant=tuple(c.effect for c in comparison.candidates if c.verdict.significant),
         rmse_before_mm=float(base.scores.rmse_mm),
         rmse_after_mm=float(after),
-        truth_before_mm=float(loss_scores(true_last, base.predicted_mm[-1]).rmse_mm),
+        truth_before_mm=truth_rmse(base.predicted_mm),
         truth_after_mm=float(truth_after),
-        measurement_error_mm=float(loss_scores(true_last, comparison.measured_mm[-1]).rmse_mm),
+        measurement_error_mm=float(np.sqrt(np.nanmean(error[-1] ** 2))),
         measurement_error_total_mm=float(np.sqrt(np.nanmean(error**2))),
         offset_error_m=offset_error,
         loss_offset_m=loss_offset,
-        floor_with_loss_offsets_mm=float(
-            yearly_loss_noise_floor(series, relative_shift_m=relative).total_mm
+        floor_with_loss_offsets_mm=_total(
+            yearly_loss_noise_floor(series, relative_shift_m=relative), block
         ),
         comparison=comparison,
         seconds=time.perf_counter() - start,
     )
+
+
+def _total(noise, block: int) -> float:
+    """The floor of the compared quantity over all pairs: of bins, or of block means."""
+    return float(noise.total_mm if block == 1 else noise.block_total_mm(block))
 
 
 def catalogue_without(*names: str) -> tuple[str, ...]:
@@ -396,6 +416,10 @@ def catalogue_without(*names: str) -> tuple[str, ...]:
 ARCING_IRREGULARITY_RMS_MM = 3.0
 ARCING_K3_FACTOR = 6.0e6
 ARCING_SPEED_COUNT = 9
+#: Block length the arcing trial is calibrated and scored on [m] (``cwa compare
+#: --score-block-m``): three bins, over which the arc pits' measurement error averages
+#: down (see :func:`standard_trials`).
+ARCING_SCORE_BLOCK_M = 1.5
 
 
 #: Removal trial: a mass hidden at this survey position [m] (between two droppers) [kg].
@@ -431,9 +455,8 @@ def standard_trials() -> list[Trial]:
 
     Each was sized so that the hidden effect's share of the loss is at least 3× the
     noise floor (measured shares in ``benchmarks/bench_hidden_effects.py``;
-    concentrated_mass falls short, below, and since the floor counts the resampling
-    error of arc pits, 2026-12-15, arcing too: 2.1×); the traffic is heavy where the
-    effect is a small part of each pass's wear:
+    concentrated_mass falls short, below); the traffic is heavy where the effect is a
+    small part of each pass's wear:
 
     * ``arcing``: C440 at 200 ± 3 km/h, 1000 A, 3000 passes a month, on a line in poor
       condition: an installation height irregularity of 3 mm RMS
@@ -445,7 +468,12 @@ def standard_trials() -> list[Trial]:
       those where the whole pantograph leaves the wire (a strip flying alone hands its
       current to the other, :class:`cwa.wear.terms.ArcingWear`). Three campaigns; the
       base model runs nine speeds (``--speed-count 9``), since contact loss is
-      sensitive to speed;
+      sensitive to speed. The arc pits, one to three bins wide, carry a measurement
+      error bin by bin of the order of their loss (the share is 2.1× the floor of
+      bins, whatever k3), which averages down over a few bins faster than the loss:
+      the comparison is calibrated and scored on 1.5 m blocks
+      (:data:`ARCING_SCORE_BLOCK_M`, ``--score-block-m 1.5``), against the floor of
+      block means (share 4.0× it on this seed);
     * ``joule``: C440 at 200 ± 3 km/h, 4000 A (1000 A per strip contact, the top of
       the fitted range), 6000 passes a month: the heating is largest where the force
       is low, unlike friction;
@@ -521,8 +549,19 @@ def standard_trials() -> list[Trial]:
         ("presag", "en50318-2002", presag, BASE_SPREAD_KMH, 530, 3),
         ("concentrated_mass", "en50318-2002", mass, BASE_SPREAD_KMH, 510, 3),
     ]
+    blocks = {"arcing": ARCING_SCORE_BLOCK_M}
     return [
-        Trial(hidden, preset, truth, twin_of(truth, hidden), base_spread, seed, None, count)
+        Trial(
+            hidden,
+            preset,
+            truth,
+            twin_of(truth, hidden),
+            base_spread,
+            seed,
+            None,
+            count,
+            score_block_m=blocks.get(hidden),
+        )
         for hidden, preset, truth, base_spread, seed, count in cases
     ]
 

@@ -212,6 +212,8 @@ BAD_EFFECT_FILES = {
         (["--passes-per-day", "100", "--height-irregularity", "-1"], "an RMS must be >= 0"),
         (["--passes-per-day", "100", "--height-irregularity", "bumps.csv"], "nor an existing"),
         (["--passes-per-day", "100", "--wire-profile", "exact"], "invalid choice: 'exact'"),
+        (["--passes-per-day", "100", "--score-block-m", "0.7"], "whole number of the survey's"),
+        (["--passes-per-day", "100", "--score-block-m", "nan"], "whole number of the survey's"),
     ],
 )
 def test_bad_input_exits_2_without_output(case_files, tmp_path, capsys, extra, message):

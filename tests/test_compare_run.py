@@ -17,7 +17,7 @@ from cwa.compare.alignment_check import (
 from cwa.compare.dynamic import dynamic_effects, is_dynamic
 from cwa.compare.effects import builtin_effects
 from cwa.compare.run import MIN_TRAINING_BINS, compare_survey
-from cwa.compare.scores import loss_scores, yearly_loss_mm, yearly_loss_noise_floor
+from cwa.compare.scores import block_means, loss_scores, yearly_loss_mm, yearly_loss_noise_floor
 from cwa.compare.simulations import (
     CompareCase,
     interval_conditions,
@@ -249,6 +249,32 @@ def test_a_survey_worn_by_the_model_itself_is_recovered_exactly(tmp_path):
     # with nothing left to try the diagnosis says so plainly
     assert diagnosis_dict(result)["unexplained"] is True
     assert any("no candidate effect" in line for line in summary_lines(result))
+
+
+def test_scores_on_blocks_are_those_of_block_means_and_the_residual_stays_per_bin(tmp_path):
+    # --score-block-m 1.0: two 0.5 m bins a block. Every score is loss_scores of the
+    # block means of measurement and prediction, against the floor of block means; the
+    # prediction, the residual and the failures stay bin by bin.
+    case = tiny_case(tmp_path, survey_offset_m=20.5, output_spacing_m=0.2137)
+    series = align_survey(tiny_survey())[0]
+    with pytest.raises(InputError, match="whole number"):
+        compare_survey(series, case, ["mechanical"], score_block_m=0.7)
+    result = compare_survey(series, case, ["mechanical"], ["arcing"], score_block_m=1.0)
+    assert result.score_block_bins == 2
+    np.testing.assert_allclose(result.floor_pair_mm, result.noise.block_pair_mm(2))
+    assert result.floor_total_mm == pytest.approx(result.noise.block_total_mm(2))
+    measured = result.measured_mm[-1]
+    for fit in [r.result for r in result.ladder] + [c.result for c in result.candidates]:
+        assert fit.predicted_mm.shape == result.measured_mm.shape
+        predicted = np.where(np.isfinite(measured), fit.predicted_mm[-1], np.nan)
+        expected = loss_scores(block_means(measured, 2), block_means(predicted, 2))
+        assert fit.scores.rmse_mm == pytest.approx(expected.rmse_mm, rel=1e-12)
+        assert fit.scores.n_bins == expected.n_bins < np.isfinite(measured).sum()
+        assert fit.scores.noise_floor_mm == result.floor_pair_mm[-1]
+    np.testing.assert_allclose(result.residual_mm, measured - result.final.result.predicted_mm[-1])
+    assert diagnosis_dict(result)["score_block_m"] == 1.0
+    assert diagnosis_dict(result)["noise_floor_mm"] == result.floor_pair_mm[-1]
+    assert "1 m blocks" in summary_lines(result)[0]
 
 
 def worn_survey(case, settings: RunSettings, c_true: float, years: int = 3):

@@ -5,7 +5,7 @@ import pytest
 from test_resampling_error import binned_pair
 
 from cwa.analysis.alignment import align_series
-from cwa.compare.scores import loss_scores, yearly_loss_mm, yearly_loss_noise_floor
+from cwa.compare.scores import block_means, loss_scores, yearly_loss_mm, yearly_loss_noise_floor
 from cwa.errors import InputError
 from cwa.example_data import make_example_survey
 
@@ -85,6 +85,44 @@ def test_noise_floor_matches_true_measurement_error(seed, shifts):
     assert floor.total_mm == pytest.approx(total_rms, rel=0.2)
     # the white part can never fall below rounding alone, 0.1/sqrt(12) per campaign
     assert np.all(floor.white_mm >= 0.1 / np.sqrt(12.0) - 1e-12)
+
+
+@pytest.mark.parametrize(
+    "seed, shifts",
+    [(0, (0.0, 0.8, -1.3, 1.7)), (3, (0.0, 2.0, -1.9, 0.75)), (7, (0.0, -0.6, 1.1, -1.45))],
+)
+@pytest.mark.parametrize("block", [2, 3, 4, 8])
+def test_noise_floor_of_block_means_matches_their_true_measurement_error(seed, shifts, block):
+    # the floor of the mean loss over blocks of bins (cwa compare --score-block-m) is the
+    # RMS of the blocks' actual error within the issue's 20 %, in total and per pair:
+    # measured 0.90-1.00 on these surveys for blocks of 1-4 m. The error averages down:
+    # a bin's coherent part cancels partly over a block, so the floor must fall faster
+    # than the window mean of the failure list, which keeps the RMS of it.
+    series, true = aligned_example(seed, shifts)
+    floor = yearly_loss_noise_floor(series)
+    errors = block_means(yearly_loss_mm(series) - (true[:-1] - true[1:]), block)
+    assert floor.block_pair_mm(block) == pytest.approx(
+        np.sqrt(np.nanmean(errors**2, axis=1)), rel=0.2
+    )
+    assert floor.block_total_mm(block) == pytest.approx(np.sqrt(np.nanmean(errors**2)), rel=0.2)
+    assert floor.block_total_mm(block) < floor.total_mm
+
+
+def test_noise_floor_of_one_bin_blocks_is_the_floor_of_bins():
+    series, _ = aligned_example(1, (0.0, 0.5, -1.0, 1.25))
+    floor = yearly_loss_noise_floor(series, relative_shift_m={2021: 0.1, 2022: -0.05})
+    # the same parts; at the grid's ends a one-sided step has one side only, which the
+    # bins' floor averages and a block takes as half: 1e-3 covers those two bins
+    assert floor.block_pair_mm(1) == pytest.approx(floor.pair_mm, rel=1e-3)
+    assert floor.block_total_mm(1) == pytest.approx(floor.total_mm, rel=1e-3)
+
+
+def test_block_means_average_the_finite_bins_of_whole_blocks():
+    values = np.array([[1.0, 3.0, np.nan, np.nan, 5.0, 6.0, 7.0], [0, 1, 2, 3, 4, 5, 6.0]])
+    np.testing.assert_allclose(block_means(values, 2), [[2.0, np.nan, 5.5], [0.5, 2.5, 4.5]])
+    np.testing.assert_array_equal(block_means(values, 1), values)
+    with pytest.raises(InputError, match="n_bins"):
+        block_means(values, 0)
 
 
 def test_a_misplaced_campaign_of_a_stepped_profile_errs_by_the_one_sided_step():

@@ -23,6 +23,8 @@ along the wire and the alignment follows it: 1.18–3.60× (see
 single-track line whose traffic runs both ways the pattern does not move, the floor is
 the measurement error (0.83–0.98), and a steady-arm mass and a level-hung contact wire
 (pre-sag) meet every criterion against it (tests/test_hidden_effects_both_ways.py).
+The arcing trial is compared on 1.5 m blocks of bins, where the compared quantity is
+the mean loss of a block and the floor that of block means (below).
 
 The issue asks for arcing, joule, running_direction and two dynamic effects of our
 choice: ``steady_arm_mass`` and ``presag``. Measured with ``python
@@ -44,34 +46,36 @@ benchmarks/bench_hidden_effects.py --both-ways`` on 2026-12-15:
   (shares 3.6–4.1×, cuts 54–56 %, truth cuts 81–83 %); twice the design (0.11 m) was
   found as well (0.11 m kept, first, significant, cut 42 %) but with a truth cut of
   37 % (campaigns 0.15–0.24 m off the wire, which the fit learns);
-* ``arcing``: ranked first and significant, 0.293 → 0.144 mm (−51 %) against a floor
-  of 0.109 mm (1.33×), truth 0.258 → 0.098 mm (−62.0 %), every criterion met but the
-  premise: its share is 2.1× the floor (a strict xfail). Arc pits narrower than a bin
-  leave a resampling error that grows with them, which the floor before 2026-12-15
-  missed (it put this share at 3.2×); against the measurement error the share was and
-  is 2.04×. Tried on seed 501 to lift it: k3 × 6e6 with the high irregularity (4 mm
-  RMS) gives 2.6× and the model, whose speeds miss the truth's arcs at that
-  irregularity, no longer finds it (cut 1 %); k3 × 9e6 gives 2.4× and a truth cut of
-  59 %; k3 × 1.2e7 wears the wire through.
-  The ratio is bounded by the pits' shape, not their size: the floor's resampling part
-  (0.13 and 0.09 mm of its 0.14 and 0.11 mm per pair on seed 501) grows with the arc
-  loss, and the share is about 2.4× it at any k3. The arc loss sits in some fifteen pits
-  of 1.5–2 mm a year, one to three bins wide, with 13 % of its variance above half the
-  bins' Nyquist wavenumber. Their measurement error does average down over blocks of
-  bins, faster than the share: share over the actual error 2.04, 2.79, 3.69 and 4.16 for
-  the mean loss of 0.5, 1, 1.5 and 2 m blocks (RMSE before → after 0.293 → 0.144, 0.262
-  → 0.117, 0.246 → 0.103, 0.212 → 0.086 mm with the fit on bins), so a comparison scored
-  on 1.5–2 m blocks would meet the premise; it would need a floor of block means that
-  averages the coherent part down as the error does (the window mean of
-  :meth:`cwa.compare.scores.PairNoise.window_mean_mm`, which the failure list uses,
-  takes its RMS and does not: 0.117–0.108 mm at 1–2 m), and was not built. Measured on
-  2026-12-15 on seed 501 to widen the pits (``TruthSettings.speed_count`` sets the
-  truth's speeds): nine truth speeds instead of three 2.24× (cut 49 %, truth 58 %); nine
-  with 3.5 or 4 mm of irregularity 2.41× and 2.38× (both found, cuts 54 % and 58 %,
-  truth 63 % and 64 %: with three truth speeds the 4 mm truth's arcs were not found);
-  traffic at 200 ± 10 km/h, truth and model, 2.28×; 230 and 250 km/h 1.53× and 2.01× and
-  not found; the EN 50318 line at 300 km/h (one strip, every contact loss an arc) 1.68×,
-  with a white estimate of 0.082 mm that the pits raise too.
+* ``arcing``, calibrated and scored on 1.5 m blocks of bins (``cwa compare
+  --score-block-m 1.5``, :data:`cwa.trials.ARCING_SCORE_BLOCK_M`): share 4.0× the floor
+  of block means (0.230 against 0.057 mm, which is 0.93 of the actual error), ranked
+  first and significant, 0.245 → 0.078 mm (−68 %) against a held-out floor of 0.055 mm
+  (1.43×), truth 0.228 → 0.055 mm (−76 %). Why blocks: on the survey's bins the share is
+  2.1× the floor (0.267 against 0.126 mm), whatever the arc term's scale. The arc loss
+  sits in some fifteen pits of 1.5–2 mm a year, one to three bins wide, with 13 % of
+  its variance above half the bins' Nyquist wavenumber; resampled onto the grid their
+  bins err by a good part of their loss (the floor's resampling part is 0.13 and
+  0.09 mm of its 0.14 and 0.11 mm per pair on seed 501, and the floor is 1.03 of the
+  actual error). Over a few bins that error cancels faster than the loss: share over
+  the actual error 2.04, 2.79, 3.69 and 4.16 for 0.5, 1, 1.5 and 2 m blocks. The floor
+  of block means (:meth:`cwa.compare.scores.PairNoise.block_mean_mm`) keeps the
+  coherent parts' signs so that they cancel as the error does; it is 1.04, 1.17, 0.93
+  and 1.00 of the actual error at those lengths on seed 501. On seeds 520–524 at
+  1.5 m the share is 3.5–4.9× the floor and the effect is first and significant on all
+  five; every criterion is met on 521, 522 and 524, while 520 (RMSE after 2.03× the
+  floor, truth cut 51 %) and 523 (truth cut 56 %) miss; the floor is 0.74–1.03 of the
+  actual error (0.74 on 522 and 523, where the bins' floor is 0.96 and 0.92: fifteen
+  pits are few draws, and over three bins their signed resampling estimate cancels
+  less than their error). Tried first on seed 501 to widen the pits on bins, all below
+  3×: k3 × 6e6 with the high irregularity (4 mm RMS) 2.6×, not found (the model's
+  speeds miss the truth's arcs there); k3 × 9e6 2.4× (truth cut 59 %); k3 × 1.2e7 wears
+  the wire through; with the truth drawing nine speeds instead of three
+  (``TruthSettings.speed_count``) 2.24× (cut 49 %, truth 58 %), and with 3.5 or 4 mm of
+  irregularity 2.41× and 2.38× (both found); traffic at 200 ± 10 km/h, truth and model,
+  2.28×; 230 and 250 km/h 1.53× and 2.01×, not found; the EN 50318 line at 300 km/h
+  (one strip, every contact loss an arc) 1.68×. Resampling the campaigns by the
+  band-limited interpolation instead of bin overlap does not help either (actual error
+  0.131 → 0.134 mm): the pits alias either way.
 
 ``concentrated_mass``, the second dynamic effect tried before ``presag``, is kept:
 ranked first and significant, it meets both cuts (0.187 → 0.077 mm, −59 %, truth −66 %)
@@ -81,9 +85,9 @@ or more traffic raises the floor with the share, :func:`cwa.trials.standard_tria
 as trials too. They miss the cuts, and the bench runs them (:data:`BENCH_ONLY`): the
 suite must stay under 30 minutes.
 
-The arcing scenario (every truth RMSE here is taken over the bins of the RMSE
-against the measurement, those the held-out pair measures: 707 of the 720 where the
-truth is on the grid) is a C440 in poor condition, with an
+The arcing scenario (every truth RMSE here is taken over the bins, or blocks, of the
+RMSE against the measurement, those the held-out pair measures: 707 of the 720 bins
+where the truth is on the grid) is a C440 in poor condition, with an
 installation height irregularity of 3 mm RMS (the documented profile,
 :mod:`cwa.wear.irregularity`; "high" is 4 mm) that the comparison is given as
 measured, k3 × 6e6 in the truth and nine model speeds across 200 ± 3 km/h. The
@@ -107,8 +111,8 @@ correlation of the model's arc loss with the truth's is 0.90 with five model spe
 (truth cut 54 %, 57 % and 68 %); the uplift and current alone change nothing. Nine
 evenly spaced speeds approximate the spread's mean best and raise the truth cut by
 1.5–4.6 points on every seed tried, so the trial's model runs nine. Over seeds 501 and
-520–524 (``--only arcing --seeds 501,520,...,524``, 266 s) the effect is ranked first and
-significant on all six; with the floor before 2026-12-15 every criterion was met on
+520–524 (``--only arcing --seeds 501,520,...,524``, 266 s), scored on bins, the effect is
+ranked first and significant on all six; with the floor before 2026-12-15 every criterion was met on
 501, 521 and 522, exactly the seeds where the premise then held (a share of at least
 3× that floor); the other three had shares of 2.6–2.97× and truth cuts of 43–57 %.
 With five speeds it was significant on four, and every criterion was met on two.
@@ -189,10 +193,6 @@ SHARE_MISSES = {
     "concentrated_mass": (
         "share 2.9× the floor; a heavier mass or more traffic raises the floor with the "
         "share (see cwa.trials)"
-    ),
-    "arcing": (
-        "share 2.1× the floor: arc pits narrower than a bin leave a resampling error "
-        "that grows with them (2.04× the measurement error); see the module docstring"
     ),
 }
 

@@ -85,6 +85,15 @@ def add_arguments(p) -> None:
         help="model position of the survey's 0 m (default: start of the analysed section)",
     )
     p.add_argument(
+        "--score-block-m",
+        type=float,
+        default=None,
+        metavar="M",
+        help="calibrate and score the mean loss of blocks of M metres (a whole number of "
+        "the survey's bins) against the noise floor of block means, for features "
+        "narrower than the survey resolves such as arc pits (default: every bin)",
+    )
+    p.add_argument(
         "--wire-profile",
         choices=("pits", "average"),
         default="pits",
@@ -247,6 +256,7 @@ def run(args) -> int:
             max_workers=args.workers,
             progress=update,
             given_offset_uncertainty_m=offset_uncertainty_m,
+            score_block_m=args.score_block_m,
         )
 
     from cwa.compare.locations import structure_positions

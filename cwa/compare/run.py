@@ -21,6 +21,8 @@ For every pair of consecutive campaigns k → k+1 (issue 5):
    (:func:`cwa.compare.calibration.error_ladder` for the baseline and each added
    effect), the remaining effects ranked (:func:`cwa.compare.calibration.rank_candidates`),
    and the held-out residual of the final model examined (:mod:`cwa.compare.residuals`).
+   With ``score_block_m`` the calibration and scores take the mean loss of blocks of
+   bins, against the noise floor of block means; the residual stays bin by bin.
 
 The comparison in words and as ``diagnosis.json`` is :mod:`cwa.compare.summary`.
 
@@ -34,7 +36,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -48,6 +50,7 @@ from cwa.compare.alignment_check import (
 from cwa.compare.binarisation import OverlapScores, overlap_scores
 from cwa.compare.calibration import (
     Candidate,
+    HeldOutResult,
     InSampleWarning,
     LadderRung,
     error_ladder,
@@ -87,6 +90,7 @@ from cwa.compare.residuals import (
 from cwa.compare.scores import (
     SHIFT_UNCERTAINTY_BINS,
     NoiseFloor,
+    block_means,
     yearly_loss_mm,
     yearly_loss_noise_floor,
 )
@@ -156,6 +160,14 @@ class Comparison:
         The residual folded on the span and two spans
         (:func:`cwa.compare.periodicity.span_periodicity`); None when it covers fewer
         than two spans.
+    score_block_bins : int
+        Bins a block of the calibration and scores (1: every bin on its own; see
+        ``score_block_m`` of :func:`compare_survey`).
+    floor_pair_mm : ndarray, shape (intervals,)
+        Noise floor of every pair's compared quantity [mm]: ``noise.pair_mm``, or with
+        blocks of bins the floor of their means (:meth:`NoiseFloor.block_pair_mm`).
+    floor_total_mm : float
+        The same over all pairs [mm].
     """
 
     position_m: np.ndarray
@@ -180,6 +192,9 @@ class Comparison:
     alignment_check_m: dict[int, float] = dataclasses.field(default_factory=dict)
     noise_with_alignment_check: NoiseFloor | None = None
     periodicity: SpanPeriodicity | None = None
+    score_block_bins: int = 1
+    floor_pair_mm: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
+    floor_total_mm: float = float("nan")
 
     @property
     def final(self) -> LadderRung:
@@ -198,6 +213,7 @@ def compare_survey(
     progress: Callable[[int, int], None] | None = None,
     seed: int = 0,
     given_offset_uncertainty_m: float | None = None,
+    score_block_m: float | None = None,
 ) -> Comparison:
     """Compare an aligned survey with the model and diagnose what is missing.
 
@@ -226,6 +242,13 @@ def compare_survey(
         Uncertainty [m] of the campaign offsets the user gave (``series.given_years``),
         for the noise floor; by default that of an estimated offset
         (:data:`cwa.compare.scores.SHIFT_UNCERTAINTY_BINS`).
+    score_block_m : float, optional
+        Calibrate and score the mean loss of blocks of this length [m], a whole number
+        of the survey's bins, against the noise floor of block means; by default every
+        bin on its own. Features narrower than a bin (arc pits) carry a measurement
+        error of the order of their own loss bin by bin, which averages down over a
+        block faster than the loss does (docs/noise-floor.md). Residuals, failures and
+        their statistics stay bin by bin.
 
     Returns
     -------
@@ -323,6 +346,7 @@ def compare_survey(
         else float(given_offset_uncertainty_m)
     )
     noise = yearly_loss_noise_floor(series, shift_uncertainty_m=dict.fromkeys(given, given_sigma_m))
+    block = score_block_bins(score_block_m, dx)
     n_intervals = measured.shape[0]
     if n_intervals == 1:
         notes.append(
@@ -426,17 +450,32 @@ def compare_survey(
             "there)"
         )
 
-    floor = float(noise.pair_mm[-1])
+    if block == 1:
+        floor_pairs, floor_total = noise.pair_mm, float(noise.total_mm)
+        fitted, fitted_measured = signatures, measured
+    else:
+        floor_pairs, floor_total = noise.block_pair_mm(block), noise.block_total_mm(block)
+        # a block's prediction is the mean over the bins its measurement averages
+        unmeasured = ~np.isfinite(measured)
+        fitted = {
+            n: block_means(np.where(unmeasured, np.nan, v), block) for n, v in signatures.items()
+        }
+        fitted_measured = block_means(measured, block)
+    floor = float(floor_pairs[-1])
     penalties = {n: int(searching[n].n_searched) for n in searching}
     options = dict(noise_floor_mm=floor, seed=seed, searched=penalties)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", InSampleWarning)  # reported once in ``notes``
-        ladder = error_ladder(signatures, measured, baseline, additions, **options)
+        ladder = error_ladder(fitted, fitted_measured, baseline, additions, **options)
         final_effects = ladder[-1].effects
         remaining = [n for n in signatures if n not in final_effects]
         _, ranked = rank_candidates(
-            signatures, measured, final_effects, candidates=remaining, **options
+            fitted, fitted_measured, final_effects, candidates=remaining, **options
         )
+    if block > 1:
+        # the factors were fitted on blocks; what follows reads the prediction bin by bin
+        ladder = [dataclasses.replace(r, result=_on_bins(r.result, signatures)) for r in ladder]
+        ranked = [dataclasses.replace(c, result=_on_bins(c.result, signatures)) for c in ranked]
 
     # the forecast is the fitted baseline's, so that it runs the baseline's traffic
     # (a line run both ways wears its pattern in place)
@@ -534,7 +573,30 @@ def compare_survey(
         alignment_check_m=alignment_check,
         noise_with_alignment_check=noise_checked,
         periodicity=periodicity,
+        score_block_bins=block,
+        floor_pair_mm=np.asarray(floor_pairs, dtype=float),
+        floor_total_mm=floor_total,
     )
+
+
+def score_block_bins(score_block_m: float | None, sampling_interval_m: float) -> int:
+    """Bins a block of the scores: ``score_block_m`` over the bin length, a whole number."""
+    if score_block_m is None:
+        return 1
+    length = float(score_block_m)
+    bins = round(length / sampling_interval_m) if math.isfinite(length) else 0
+    if bins < 1 or abs(bins * sampling_interval_m - length) > 1e-6 * sampling_interval_m:
+        raise InputError(
+            f"the score block must be a whole number of the survey's "
+            f"{sampling_interval_m:g} m bins, got {score_block_m:g} m"
+        )
+    return int(bins)
+
+
+def _on_bins(result: HeldOutResult, signatures: Mapping[str, np.ndarray]) -> HeldOutResult:
+    """``result`` with its prediction bin by bin: its factors on the bins' signatures."""
+    stacked = np.stack([np.asarray(signatures[n], dtype=float) for n in result.effects], axis=-1)
+    return dataclasses.replace(result, predicted_mm=stacked @ result.coefficients)
 
 
 #: An effect is calibrated only if its loss is non-zero in at least this many bins of

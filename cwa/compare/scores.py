@@ -237,6 +237,15 @@ class PairNoise:
         RMS over the bins of the two coherent parts [mm].
     n_bins : int
         Bins with a measured loss.
+    resampling_signed_mm : ndarray, shape (n_bins,) or None
+        The resampling error of every bin with its sign [mm] (NaN where unknown), for
+        means over blocks of bins, where it averages down as the error does.
+    alignment_steps : tuple of (float, ndarray, ndarray, float)
+        For every campaign of the pair off the reference: its offset uncertainty over
+        the bin length [-], its one-sided steps t[i + 1] − t[i] and t[i − 1] − t[i]
+        [mm], and the white variance of one step [mm²].
+    unseen_mm : ndarray, shape (n_bins,) or None
+        The signed error of the further misalignment (``relative_shift_m``) [mm].
     """
 
     years: tuple[int, int]
@@ -246,6 +255,9 @@ class PairNoise:
     resampling_mm: float
     alignment_mm: float
     n_bins: int
+    resampling_signed_mm: np.ndarray | None = None
+    alignment_steps: tuple = ()
+    unseen_mm: np.ndarray | None = None
 
     @property
     def total_mm(self) -> float:
@@ -271,6 +283,38 @@ class PairNoise:
         coherent = np.where(measured, self.coherent_mm, 0.0)
         window_coherent = uniform_filter1d(coherent, n, mode="constant") * n / m
         return np.sqrt(white_var + window_coherent**2)
+
+    def block_mean_mm(self, n_bins: int) -> np.ndarray:
+        """Error [mm] of the mean loss of each block of ``n_bins`` bins (:func:`block_means`).
+
+        Unlike :meth:`window_mean_mm` the coherent parts keep their sign, so they
+        average down over a block as the error itself does: the resampling error of a
+        pit narrower than a bin changes sign beside it, and an offset's error over a
+        block is the offset times the block's end-to-end step, not the sum of its
+        steps' sizes. The white part is that of :meth:`window_mean_mm`; each step's
+        white variance is taken off its block mean once (a block's steps telescope).
+        With one bin a block this is the pair's own error, bin by bin.
+        """
+        n = int(n_bins)
+        if n < 1:
+            raise InputError(f"n_bins must be >= 1, got {n_bins}")
+        if self.resampling_signed_mm is None:
+            raise InputError("this noise model keeps no signed parts for block means")
+        measured = np.isfinite(self.coherent_mm)
+        m = block_means(measured.astype(float), n) * n
+        m = np.where(m > 0, m, np.nan)
+
+        def mean(values):
+            return block_means(np.where(measured, np.nan_to_num(values), np.nan), n)
+
+        white_var = self.white_mm**2 * (2 * (m - 1) + sum(self.variance_gains)) / m**2
+        variance = white_var + mean(self.resampling_signed_mm) ** 2
+        for ratio, plus, minus, step_white in self.alignment_steps:
+            sides = [np.maximum(0.0, mean(step) ** 2 - step_white / m**2) for step in (plus, minus)]
+            variance = variance + 0.5 * (sides[0] + sides[1]) * ratio**2
+        if self.unseen_mm is not None:
+            variance = variance + mean(self.unseen_mm) ** 2
+        return np.sqrt(variance)
 
 
 @dataclass(frozen=True)
@@ -298,10 +342,50 @@ class NoiseFloor:
         """Noise floor of every pair [mm]."""
         return np.array([p.total_mm for p in self.pairs])
 
+    def block_pair_mm(self, n_bins: int) -> np.ndarray:
+        """Noise floor of every pair's mean loss over blocks of ``n_bins`` bins [mm]."""
+        return np.array([np.sqrt(np.nanmean(p.block_mean_mm(n_bins) ** 2)) for p in self.pairs])
+
+    def block_total_mm(self, n_bins: int) -> float:
+        """RMS of :meth:`block_pair_mm` over all pairs, weighted by their blocks [mm]."""
+        blocks = [p.block_mean_mm(n_bins) for p in self.pairs]
+        counts = np.array([np.isfinite(b).sum() for b in blocks])
+        variances = np.array([np.nanmean(b**2) for b in blocks])
+        return float(np.sqrt(np.sum(variances * counts) / counts.sum()))
+
     @property
     def white_mm(self) -> np.ndarray:
         """Estimated white bin error of one campaign, per pair [mm]."""
         return np.array([p.white_mm for p in self.pairs])
+
+
+def block_means(values, n_bins: int) -> np.ndarray:
+    """Mean of every block of ``n_bins`` consecutive bins over its finite bins.
+
+    Blocks start at the first bin; a last block shorter than ``n_bins`` is left out.
+    Works along the last axis; a block with no finite bin is NaN.
+
+    Parameters
+    ----------
+    values : array_like, shape (..., bins)
+    n_bins : int
+        Bins a block, >= 1.
+
+    Returns
+    -------
+    ndarray, shape (..., bins // n_bins)
+    """
+    x = np.asarray(values, dtype=float)
+    n = int(n_bins)
+    if n < 1:
+        raise InputError(f"n_bins must be >= 1, got {n_bins}")
+    count = x.shape[-1] // n
+    blocks = x[..., : count * n].reshape(*x.shape[:-1], count, n)
+    finite = np.isfinite(blocks)
+    total = np.where(finite, blocks, 0.0).sum(axis=-1)
+    k = finite.sum(axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(k > 0, total / k, np.nan)
 
 
 def _grid_phase(series: AlignedSeries, year: int) -> float:
@@ -502,16 +586,20 @@ def yearly_loss_noise_floor(
         mean_square = float(squared[known].mean()) if known.any() else 0.0
         keep = max(0.0, 1.0 - white_part / mean_square) if mean_square > 0 else 0.0
         resampling_var = squared * keep
+        resampling_signed = np.where(known, estimate * np.sqrt(keep), np.nan)
         # A residual offset δ moves a bin-resampled campaign by linear interpolation
         # between neighbouring bins: its error is (δ/dx)·(t[i±1] − t[i]), the side set
         # by the sign of δ. For an unknown sign the mean square is the mean of the two
         # one-sided squared steps (a central gradient halves a sharp step, which heavy
         # wear is full of), less their white part, which is noise already counted.
         alignment_var = np.zeros_like(profile)
+        steps_kept = []
         for year, own in ((y0, thickness[k]), (y1, thickness[k + 1])):
             if year == series.reference_year:
                 continue
-            squared = np.stack([_one_sided_step(own, +1), _one_sided_step(own, -1)]) ** 2
+            plus, minus = _one_sided_step(own, +1), _one_sided_step(own, -1)
+            steps_kept.append((sigma_shift[year] / dx, plus, minus, s2 * step_gains[year]))
+            squared = np.stack([plus, minus]) ** 2
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", RuntimeWarning)  # no step beside a lone bin
                 steps = np.nan_to_num(np.nanmean(squared, axis=0))
@@ -526,6 +614,8 @@ def yearly_loss_noise_floor(
                 thickness[k + 1], cumulative[y1], dx
             )
             alignment_var = alignment_var + np.nan_to_num(unseen) ** 2
+        else:
+            unseen = None
         coherent = np.where(measured, np.sqrt(resampling_var + alignment_var), np.nan)
         pairs.append(
             PairNoise(
@@ -536,6 +626,9 @@ def yearly_loss_noise_floor(
                 resampling_mm=float(np.sqrt(np.mean(resampling_var[measured]))),
                 alignment_mm=float(np.sqrt(np.mean(alignment_var[measured]))),
                 n_bins=n,
+                resampling_signed_mm=resampling_signed,
+                alignment_steps=tuple(steps_kept),
+                unseen_mm=unseen,
             )
         )
     counts = np.array([p.n_bins for p in pairs])

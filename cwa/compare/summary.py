@@ -23,6 +23,12 @@ def _number(value: float) -> float | None:
     return float(value) if math.isfinite(value) else None
 
 
+def _bin_m(comparison: Comparison) -> float:
+    """The survey's bin length [m]."""
+    x = comparison.position_m
+    return float(x[1] - x[0]) if x.size > 1 else float("nan")
+
+
 def _model(rung: LadderRung) -> dict:
     result = rung.result
     return {
@@ -49,7 +55,7 @@ def _searched_words(comparison: Comparison, name: str) -> str:
 def explain_step(comparison: Comparison, rung: LadderRung, previous: LadderRung) -> str:
     """One plain sentence on what adding ``rung.added`` did and what it stands for."""
     before, after = previous.result.scores.rmse_mm, rung.result.scores.rmse_mm
-    floor = comparison.noise.pair_mm[-1]
+    floor = comparison.floor_pair_mm[-1]
     effect = comparison.effects[rung.added]
     verdict = "significant" if rung.verdict.significant else "not significant"
     where = _searched_words(comparison, rung.added)
@@ -94,7 +100,7 @@ def _best_candidate_lines(comparison: Comparison, helpful) -> list[str]:
     best = helpful[0]
     effect = comparison.effects[best.effect]
     verdict = best.verdict
-    floor = comparison.noise.pair_mm[-1]
+    floor = comparison.floor_pair_mm[-1]
     lines = [
         f"best candidate: adding {best.effect}{_searched_words(comparison, best.effect)} "
         f"lowers the held-out RMSE from {comparison.final.result.scores.rmse_mm:.4f} to "
@@ -186,11 +192,18 @@ def _periodicity_lines(comparison: Comparison) -> list[str]:
 def summary_lines(comparison: Comparison) -> list[str]:
     """The comparison in plain words, one finding a line."""
     base = comparison.ladder[0]
-    floor = comparison.noise.pair_mm[-1]
-    lines = [
+    floor = comparison.floor_pair_mm[-1]
+    lines = []
+    if comparison.score_block_bins > 1:
+        block_m = comparison.score_block_bins * _bin_m(comparison)
+        lines.append(
+            f"calibrated and scored on the mean loss of {block_m:g} m blocks of bins, against "
+            "the noise floor of block means; residuals and failures bin by bin"
+        )
+    lines.append(
         f"baseline {' + '.join(base.effects)}: held-out RMSE {base.result.scores.rmse_mm:.4f} mm"
         f", R² {base.result.scores.r2:.3f} (noise floor {floor:.4f} mm)"
-    ]
+    )
     for previous, rung in zip(comparison.ladder[:-1], comparison.ladder[1:], strict=True):
         lines.append(explain_step(comparison, rung, previous))
 
@@ -231,7 +244,7 @@ def summary_lines(comparison: Comparison) -> list[str]:
 
 def diagnosis_dict(comparison: Comparison) -> dict:
     """Everything of a comparison as plain JSON-ready values (positions in survey metres)."""
-    floor = float(comparison.noise.pair_mm[-1])
+    floor = float(comparison.floor_pair_mm[-1])
     ladder = []
     for i, rung in enumerate(comparison.ladder):
         entry = {"added": rung.added, **_model(rung)}
@@ -245,9 +258,10 @@ def diagnosis_dict(comparison: Comparison) -> dict:
         "baseline": _model(comparison.ladder[0]),
         "final_model": _model(comparison.final),
         "noise_floor_mm": floor,
+        "score_block_m": comparison.score_block_bins * _bin_m(comparison),
         "noise_floor_per_pair_mm": {
             f"{a}-{b}": float(v)
-            for (a, b), v in zip(comparison.year_pairs, comparison.noise.pair_mm, strict=True)
+            for (a, b), v in zip(comparison.year_pairs, comparison.floor_pair_mm, strict=True)
         },
         "ladder": ladder,
         "candidates": [

@@ -72,7 +72,7 @@ def error_ladder_plot(comparison: Comparison) -> plt.Figure:
         labels.append(f"({c.effect})")
     if comparison.candidates:
         ax.axvline(first - 0.75, color="0.8", lw=0.8)
-    ax.axhline(comparison.noise.pair_mm[-1], color="#c0392b", ls="--", label="noise floor")
+    ax.axhline(comparison.floor_pair_mm[-1], color="#c0392b", ls="--", label="noise floor")
     ax.set_xticks([*steps, *cand_x], labels, fontsize=7, rotation=30, ha="right")
     ax.set(ylabel="held-out RMSE [mm]", title="Error ladder; candidates added alone in brackets")
     ax.set_ylim(bottom=0)

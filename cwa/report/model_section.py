@@ -15,7 +15,7 @@ def model_section(comparison, structure) -> Section:
         if line.lstrip().startswith("…"):
             continue  # points to diagnosis.json; the failure table below lists them
         sec.blocks.append(Paragraph(line.strip()[0].upper() + line.strip()[1:]))
-    floor = comparison.noise.pair_mm[-1]
+    floor = comparison.floor_pair_mm[-1]
     sec.blocks.append(
         Table(
             "ladder",
