@@ -68,6 +68,15 @@ Parts 2 and 3 are kept per bin (:class:`PairNoise`), since they are largest at s
 features such as local irregularities, and they are shared by neighbouring bins; the
 pair's noise floor is the RMS over its bins.
 
+**Block means.** A comparison may be scored on the mean loss of blocks of bins
+(``cwa compare --score-block-m``). The floor of a block mean
+(:meth:`PairNoise.block_mean_mm`) takes the same parts with their signs: the white
+part averages down, part 2 is the block mean of the signed estimate, part 3 that of the
+signed one-sided steps (their block sum is the block's end-to-end step). Within 20 %
+of the actual error of block means on the example surveys (0.90–1.00 at 1–4 m) and on
+the arcing trial (0.93 at 1.5 m on its seed, 0.74–1.03 on six seeds: its few arc pits
+are few draws), docs/noise-floor.md.
+
 On the bundled synthetic surveys (:func:`cwa.example_data.make_example_survey`) the
 RMS of (measured − true) yearly loss is 0.90–1.08 times this floor on every pair of 36
 surveys tried (six seeds × six sets of campaign offsets; a subset is in
@@ -288,12 +297,12 @@ class PairNoise:
         """Error [mm] of the mean loss of each block of ``n_bins`` bins (:func:`block_means`).
 
         Unlike :meth:`window_mean_mm` the coherent parts keep their sign, so they
-        average down over a block as the error itself does: the resampling error of a
-        pit narrower than a bin changes sign beside it, and an offset's error over a
-        block is the offset times the block's end-to-end step, not the sum of its
-        steps' sizes. The white part is that of :meth:`window_mean_mm`; each step's
-        white variance is taken off its block mean once (a block's steps telescope).
-        With one bin a block this is the pair's own error, bin by bin.
+        average down over a block as the error itself does: resampling takes from one
+        bin what it gives its neighbours, and an offset's error over a block is the
+        offset times the block's end-to-end step, not the sum of its steps' sizes.
+        The white part is that of :meth:`window_mean_mm`; each step's white variance
+        is taken off its block mean once (a block's steps telescope). With one bin a
+        block this is the pair's own error, bin by bin.
         """
         n = int(n_bins)
         if n < 1:
