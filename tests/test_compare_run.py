@@ -274,6 +274,8 @@ def test_scores_on_blocks_are_those_of_block_means_and_the_residual_stays_per_bi
     np.testing.assert_allclose(result.residual_mm, measured - result.final.result.predicted_mm[-1])
     assert diagnosis_dict(result)["score_block_m"] == 1.0
     assert diagnosis_dict(result)["noise_floor_mm"] == result.floor_pair_mm[-1]
+    checked = result.noise_with_alignment_check.block_pair_mm(2)[-1]
+    assert diagnosis_dict(result)["noise_floor_with_alignment_check_mm"] == checked
     assert "1 m blocks" in summary_lines(result)[0]
 
 

@@ -29,6 +29,15 @@ def _bin_m(comparison: Comparison) -> float:
     return float(x[1] - x[0]) if x.size > 1 else float("nan")
 
 
+def _checked_floor_mm(comparison: Comparison) -> float | None:
+    """The held-out pair's floor with the alignment check, of the scores' quantity [mm]."""
+    checked = comparison.noise_with_alignment_check
+    if checked is None:
+        return None
+    block = comparison.score_block_bins
+    return float(checked.pair_mm[-1] if block == 1 else checked.block_pair_mm(block)[-1])
+
+
 def _model(rung: LadderRung) -> dict:
     result = rung.result
     return {
@@ -284,11 +293,7 @@ def diagnosis_dict(comparison: Comparison) -> dict:
         ],
         "not_tried": dict(comparison.not_tried),
         "alignment_check_m": {str(y): float(v) for y, v in comparison.alignment_check_m.items()},
-        "noise_floor_with_alignment_check_mm": (
-            None
-            if comparison.noise_with_alignment_check is None
-            else float(comparison.noise_with_alignment_check.pair_mm[-1])
-        ),
+        "noise_floor_with_alignment_check_mm": _checked_floor_mm(comparison),
         "unexplained": not any(c.verdict.significant for c in comparison.candidates),
         "failures": [
             {
