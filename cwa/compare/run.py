@@ -197,6 +197,12 @@ class Comparison:
     floor_total_mm: float = float("nan")
 
     @property
+    def score_block_m(self) -> float:
+        """Length of a block of the scores [m]: the bin length when scored bin by bin."""
+        x = self.position_m
+        return self.score_block_bins * float(x[1] - x[0]) if x.size > 1 else float("nan")
+
+    @property
     def final(self) -> LadderRung:
         """The last rung of the ladder: the model with every added effect."""
         return self.ladder[-1]

@@ -23,12 +23,6 @@ def _number(value: float) -> float | None:
     return float(value) if math.isfinite(value) else None
 
 
-def _bin_m(comparison: Comparison) -> float:
-    """The survey's bin length [m]."""
-    x = comparison.position_m
-    return float(x[1] - x[0]) if x.size > 1 else float("nan")
-
-
 def _checked_floor_mm(comparison: Comparison) -> float | None:
     """The held-out pair's floor with the alignment check, of the scores' quantity [mm]."""
     checked = comparison.noise_with_alignment_check
@@ -204,10 +198,10 @@ def summary_lines(comparison: Comparison) -> list[str]:
     floor = comparison.floor_pair_mm[-1]
     lines = []
     if comparison.score_block_bins > 1:
-        block_m = comparison.score_block_bins * _bin_m(comparison)
         lines.append(
-            f"calibrated and scored on the mean loss of {block_m:g} m blocks of bins, against "
-            "the noise floor of block means; residuals and failures bin by bin"
+            f"calibrated and scored on the mean loss of {comparison.score_block_m:g} m blocks "
+            "of bins, against the noise floor of block means; residuals and failures bin by "
+            "bin"
         )
     lines.append(
         f"baseline {' + '.join(base.effects)}: held-out RMSE {base.result.scores.rmse_mm:.4f} mm"
@@ -267,7 +261,7 @@ def diagnosis_dict(comparison: Comparison) -> dict:
         "baseline": _model(comparison.ladder[0]),
         "final_model": _model(comparison.final),
         "noise_floor_mm": floor,
-        "score_block_m": comparison.score_block_bins * _bin_m(comparison),
+        "score_block_m": comparison.score_block_m,
         "noise_floor_per_pair_mm": {
             f"{a}-{b}": float(v)
             for (a, b), v in zip(comparison.year_pairs, comparison.floor_pair_mm, strict=True)

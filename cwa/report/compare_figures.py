@@ -74,7 +74,12 @@ def error_ladder_plot(comparison: Comparison) -> plt.Figure:
         ax.axvline(first - 0.75, color="0.8", lw=0.8)
     ax.axhline(comparison.floor_pair_mm[-1], color="#c0392b", ls="--", label="noise floor")
     ax.set_xticks([*steps, *cand_x], labels, fontsize=7, rotation=30, ha="right")
-    ax.set(ylabel="held-out RMSE [mm]", title="Error ladder; candidates added alone in brackets")
+    blocks = comparison.score_block_bins > 1
+    quantity = f" of {comparison.score_block_m:g} m block means" if blocks else ""
+    ax.set(
+        ylabel="held-out RMSE [mm]",
+        title=f"Error ladder{quantity}; candidates added alone in brackets",
+    )
     ax.set_ylim(bottom=0)
     ax.legend(fontsize=8)
     return fig
