@@ -386,17 +386,12 @@ def run_trial(
         measurement_error_total_mm=float(np.sqrt(np.nanmean(error**2))),
         offset_error_m=offset_error,
         loss_offset_m=loss_offset,
-        floor_with_loss_offsets_mm=_total(
-            yearly_loss_noise_floor(series, relative_shift_m=relative), block
-        ),
+        floor_with_loss_offsets_mm=yearly_loss_noise_floor(
+            series, relative_shift_m=relative
+        ).block_total_mm(block),
         comparison=comparison,
         seconds=time.perf_counter() - start,
     )
-
-
-def _total(noise, block: int) -> float:
-    """The floor of the compared quantity over all pairs: of bins, or of block means."""
-    return float(noise.total_mm if block == 1 else noise.block_total_mm(block))
 
 
 def catalogue_without(*names: str) -> tuple[str, ...]:

@@ -111,10 +111,12 @@ def test_noise_floor_of_block_means_matches_their_true_measurement_error(seed, s
 def test_noise_floor_of_one_bin_blocks_is_the_floor_of_bins():
     series, _ = aligned_example(1, (0.0, 0.5, -1.0, 1.25))
     floor = yearly_loss_noise_floor(series, relative_shift_m={2021: 0.1, 2022: -0.05})
-    # the same parts; at the grid's ends a one-sided step has one side only, which the
-    # bins' floor averages and a block takes as half: 1e-3 covers those two bins
-    assert floor.block_pair_mm(1) == pytest.approx(floor.pair_mm, rel=1e-3)
-    assert floor.block_total_mm(1) == pytest.approx(floor.total_mm, rel=1e-3)
+    # the same parts, bin by bin: equal to round-off
+    for pair in floor.pairs:
+        own = np.sqrt(pair.white_mm**2 * sum(pair.variance_gains) + pair.coherent_mm**2)
+        np.testing.assert_allclose(pair.block_mean_mm(1), own, rtol=1e-12)
+    assert floor.block_pair_mm(1) == pytest.approx(floor.pair_mm, rel=1e-12)
+    assert floor.block_total_mm(1) == pytest.approx(floor.total_mm, rel=1e-12)
 
 
 def test_block_means_average_the_finite_bins_of_whole_blocks():

@@ -456,11 +456,11 @@ def compare_survey(
             "there)"
         )
 
+    # with one bin a block these are the bins' floors (PairNoise.block_mean_mm)
+    floor_pairs, floor_total = noise.block_pair_mm(block), noise.block_total_mm(block)
     if block == 1:
-        floor_pairs, floor_total = noise.pair_mm, float(noise.total_mm)
         fitted, fitted_measured = signatures, measured
     else:
-        floor_pairs, floor_total = noise.block_pair_mm(block), noise.block_total_mm(block)
         # a block's prediction is the mean over the bins its measurement averages
         unmeasured = ~np.isfinite(measured)
         fitted = {

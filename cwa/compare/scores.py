@@ -302,7 +302,7 @@ class PairNoise:
         offset times the block's end-to-end step, not the sum of its steps' sizes.
         The white part is that of :meth:`window_mean_mm`; each step's white variance
         is taken off its block mean once (a block's steps telescope). With one bin a
-        block this is the pair's own error, bin by bin.
+        block this is the pair's own error, bin by bin, exactly.
         """
         n = int(n_bins)
         if n < 1:
@@ -319,8 +319,13 @@ class PairNoise:
         white_var = self.white_mm**2 * (2 * (m - 1) + sum(self.variance_gains)) / m**2
         variance = white_var + mean(self.resampling_signed_mm) ** 2
         for ratio, plus, minus, step_white in self.alignment_steps:
-            sides = [np.maximum(0.0, mean(step) ** 2 - step_white / m**2) for step in (plus, minus)]
-            variance = variance + 0.5 * (sides[0] + sides[1]) * ratio**2
+            # a side without a step (past an end, beside a gap) is left out, as the
+            # bins' floor leaves it out of its mean of the two sides
+            sides = np.stack([block_means(np.where(measured, s, np.nan), n) for s in (plus, minus)])
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)  # no step in either side
+                steps = np.nan_to_num(np.nanmean(sides**2, axis=0))
+            variance = variance + np.maximum(0.0, steps - step_white / m**2) * ratio**2
         if self.unseen_mm is not None:
             variance = variance + mean(self.unseen_mm) ** 2
         return np.sqrt(variance)

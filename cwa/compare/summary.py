@@ -28,8 +28,7 @@ def _checked_floor_mm(comparison: Comparison) -> float | None:
     checked = comparison.noise_with_alignment_check
     if checked is None:
         return None
-    block = comparison.score_block_bins
-    return float(checked.pair_mm[-1] if block == 1 else checked.block_pair_mm(block)[-1])
+    return float(checked.block_pair_mm(comparison.score_block_bins)[-1])
 
 
 def _model(rung: LadderRung) -> dict:
