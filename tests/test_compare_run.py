@@ -518,6 +518,7 @@ def test_a_floor_raised_by_the_alignment_check_gets_a_note_naming_the_pair():
     assert ratios[0] == pytest.approx(1.0) and ratios[1] > CHECKED_FLOOR_RATIO
     notes = checked_floor_notes(own, checked)
     assert len(notes) == 1 and notes[0].startswith("pair 2021–2022:")
+    assert "--campaign-offset YEAR:M" in notes[0]  # the way out, for a user who has them
     assert checked_floor_notes(own, own) == []
 
 

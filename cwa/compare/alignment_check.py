@@ -22,6 +22,12 @@ ALIGNMENT_CHECK_M = 0.1
 #: Ratio of the floor with the alignment check to the survey's own floor worth a note
 #: [-]: the 20 % issue 5 allows the floor against the actual measurement error.
 CHECKED_FLOOR_RATIO = 1.2
+#: What a user can do about it: campaign offsets known from outside the thickness
+#: (logged support positions) keep the alignment on the wire (docs/noise-floor.md).
+OFFSET_REMEDY = (
+    "if the measuring car logged support positions, give each campaign's offset: "
+    "--campaign-offset YEAR:M, or align_survey(..., known_shift_m=...) in Python"
+)
 
 
 def misplaced_campaigns(alignment_check_m: Mapping[int, float]) -> dict[int, float]:
@@ -57,7 +63,8 @@ def checked_floor_notes(noise: NoiseFloor, checked: NoiseFloor) -> list[str]:
                 f"{with_check.total_mm:.3f} mm, {ratio:.1f}× the survey's own "
                 f"{own.total_mm:.3f} mm: the worn pattern probably moved along the wire and "
                 "the alignment followed it (heavy one-way wear), or the base model misses an "
-                "effect; residuals near the survey's floor may be measurement error"
+                "effect; residuals near the survey's floor may be measurement error "
+                f"({OFFSET_REMEDY})"
             )
     return notes
 

@@ -43,6 +43,7 @@ import numpy as np
 
 from cwa.analysis.alignment import AlignedSeries
 from cwa.compare.alignment_check import (
+    OFFSET_REMEDY,
     checked_floor_notes,
     forecast_alignment_check,
     misplaced_campaigns,
@@ -504,7 +505,7 @@ def compare_survey(
                 f"campaign {year}: the base model's forecast of it lines up {gap:+.2f} m from "
                 "where the alignment put it; the wear pattern may have moved along the wire "
                 "(heavy wear grows downstream) and the alignment followed it, an error the "
-                "noise floor does not include"
+                f"noise floor does not include ({OFFSET_REMEDY})"
             )
         notes.extend(checked_floor_notes(noise, noise_checked))
     residual = measured[-1] - ladder[-1].result.predicted_mm[-1]
