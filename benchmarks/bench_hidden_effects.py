@@ -28,9 +28,9 @@ of the resampling error, part 3 assuming 0.025 m; docs/noise-floor.md), ``--both
   0.148 → 0.023 (−85 %). All criteria met.
 * ``running_direction`` 4.1×: 0.265 → 0.085 (−68 %), floor 0.062; truth 0.256 → 0.072
   (−72 %). All criteria met.
-* ``steady_arm_mass`` 3.6×: 0.209 → 0.089 (−58 %), floor 0.067; truth 0.205 → 0.058
+* ``steady_arm_mass`` 3.9×: 0.209 → 0.089 (−58 %), floor 0.056; truth 0.205 → 0.058
   (−72 %). All criteria met.
-* ``presag`` 4.9×: 0.183 → 0.095 (−48 %), floor 0.044 (2.17×, the held-out pair's
+* ``presag`` 4.8×: 0.183 → 0.095 (−48 %), floor 0.044 (2.13×, the held-out pair's
   measurement error 0.080: the pattern moving); truth 0.167 → 0.035 (−79 %).
 * ``concentrated_mass`` 2.9×: 0.187 → 0.077 (−59 %), floor 0.052; truth −66 %.
 * ``second_pantograph`` 4.1×: −14 %; ``speed_spread`` 4.9×: −19 % (the alignment
@@ -40,13 +40,22 @@ of the resampling error, part 3 assuming 0.025 m; docs/noise-floor.md), ``--both
   14.1 kg, ranked first, not significant.
 * nulls: 0 significant of 30 fits.
 * whole survey, measurement error over the floor: 1.03 (arcing), 0.98 (joule), 0.90
-  (running_direction), 1.35 (steady_arm_mass), 1.72 (presag), 1.31
-  (concentrated_mass), 3.60 (second_pantograph), 2.37 (speed_spread), 1.18 (removal),
-  1.34–1.70 (nulls 601–605); with the offsets the truth's loss alone gives the
+  (running_direction), 1.48 (steady_arm_mass), 1.69 (presag), 1.34
+  (concentrated_mass), 3.61 (second_pantograph), 2.38 (speed_spread), 1.18 (removal),
+  1.34–1.71 (nulls 601–605); with the offsets the truth's loss alone gives the
   campaigns, 0.89–1.17 on all of them.
-* both ways: ``steady_arm_mass`` 3.7×: 0.238 → 0.086 (−64 %), floor 0.059, truth −75 %;
-  ``presag`` 4.0×: 0.254 → 0.065 (−74 %), floor 0.069, truth −84 %; whole survey 0.92
-  and 0.83; nulls 0.86–0.98, 0 significant of 25 fits.
+* both ways: ``steady_arm_mass`` 3.9×: 0.238 → 0.086 (−64 %), floor 0.056, truth −75 %;
+  ``presag`` 4.0×: 0.254 → 0.065 (−74 %), floor 0.069, truth −84 %; whole survey 0.97
+  and 0.84; nulls 0.86–0.98, 0 significant of 25 fits.
+
+Re-run in full on 2026-12-20 (1468 s on two cores, nothing else running): every figure
+above as stated, but for the EN 50318 trials, whose figures above are that day's (they
+had been steady_arm_mass 3.6×, floor 0.067, whole survey 1.35; presag 4.9×, 2.17×,
+1.72; concentrated_mass 1.31; both ways steady_arm_mass 3.7×, floor 0.059, 0.92).
+Those earlier figures were not the landed code's: ``--only steady_arm_mass`` gives
+today's 3.9×, floor 0.0556, whole survey 1.48 at the floor change (fbf5987), at
+a9c3bcb^, at 3ecb3ad and now alike, and 3.4×, floor 0.0698, 1.29 just before it
+(3cf9573), so they were taken while that change was still being made.
 
 With the floor before 2026-12-15 (part 2 from the curvature term, part 3 assuming
 0.05 m):

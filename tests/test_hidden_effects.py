@@ -18,7 +18,7 @@ The premise is checked against the noise floor, as the issue words it. Since
 bin and assumes 0.025 m of offset uncertainty; it is the measurement error (0.90–1.03
 of it) on the surveys whose worn pattern stays on the wire (arcing, joule,
 running_direction), but on the others, heavily worn one way, the worn pattern moves
-along the wire and the alignment follows it: 1.18–3.60× (see
+along the wire and the alignment follows it: 1.18–3.61× (see
 ``test_what_the_floor_misses_on_heavy_wear_is_the_worn_pattern_moving``). On a
 single-track line whose traffic runs both ways the pattern does not move, the floor is
 the measurement error (0.83–0.98), and a steady-arm mass and a level-hung contact wire
@@ -28,19 +28,21 @@ the mean loss of a block and the floor that of block means (below).
 
 The issue asks for arcing, joule, running_direction and two dynamic effects of our
 choice: ``steady_arm_mass`` and ``presag``. Measured with ``python
-benchmarks/bench_hidden_effects.py --both-ways`` on 2026-12-15:
+benchmarks/bench_hidden_effects.py --both-ways`` on 2026-12-15 and again on
+2026-12-20 (1468 s), which gave the same figures but for the EN 50318 trials, given here
+as measured that day:
 
 * ``joule``: share 3.5× the floor, ranked first and significant, held-out RMSE 0.154 →
   0.054 mm (−65 %) against a floor of 0.054 mm, truth 0.148 → 0.023 mm (−85 %);
 * ``running_direction``: 4.1×, 0.265 → 0.085 mm (−68 %), floor 0.062, truth 0.256 →
   0.072 mm (−72 %);
-* ``steady_arm_mass`` (6 kg at every arm, 800 passes a month): 3.6×, 0.209 → 0.089 mm
-  (−58 %), floor 0.067, truth 0.205 → 0.058 mm (−72 %);
+* ``steady_arm_mass`` (6 kg at every arm, 800 passes a month): 3.9×, 0.209 → 0.089 mm
+  (−58 %), floor 0.056, truth 0.205 → 0.058 mm (−72 %);
 * ``presag`` (the contact wire hung level where the EN 50318 line says 0.055 m of
-  pre-sag, 800 passes a month, ≈ 0.24 mm a year): 4.9×, ranked first and significant
+  pre-sag, 800 passes a month, ≈ 0.24 mm a year): 4.8×, ranked first and significant
   (0 m kept), 0.183 → 0.095 mm (−48 %), truth 0.167 → 0.035 mm (−79 %), but the floor
   of the held-out pair is 0.044 mm against a measurement error of 0.080 mm there (the
-  pattern moving, 0.11–0.25 m off the wire), so the RMSE after is 2.2× the floor, not
+  pattern moving, 0.11–0.25 m off the wire), so the RMSE after is 2.1× the floor, not
   within 2× (a strict xfail). On the line run both ways pre-sag meets every criterion.
   Before 2026-12-15, with its floor at 0.053 mm, seeds 531–534 met every criterion too
   (shares 3.6–4.1×, cuts 54–56 %, truth cuts 81–83 %); twice the design (0.11 m) was
@@ -184,7 +186,7 @@ CUT_MISSES = {
     "presag": (
         "heavy traffic: the pattern moves and the alignment follows it; the held-out "
         "floor (0.044 mm) under-states its measurement error (0.080 mm), so the RMSE "
-        "after (0.095 mm, cut 48 %, truth cut 79 %) is 2.2× the floor; met both ways "
+        "after (0.095 mm, cut 48 %, truth cut 79 %) is 2.1× the floor; met both ways "
         "(tests/test_hidden_effects_both_ways.py)"
     ),
 }

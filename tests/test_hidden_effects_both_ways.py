@@ -13,16 +13,17 @@ both hidden effects meet every criterion of the issue, their premise also agains
 actual measurement error):
 
 * ``steady_arm_mass`` (6 kg at every arm, EN 50318 line, 1300 passes a month): share
-  3.7× the floor (4.0× the measurement error), ranked first, significant, held-out
-  RMSE 0.238 → 0.086 mm (−64 %) against a floor of 0.059 mm, truth 0.241 → 0.061 mm
-  (−75 %); measurement error over the floor 0.92 on the whole survey (0.83 with the
-  floor before 2026-12-15, which assumed each offset uncertain by 0.05 m where the
+  3.9× the floor (4.0× the measurement error), ranked first, significant, held-out
+  RMSE 0.238 → 0.086 mm (−64 %) against a floor of 0.056 mm, truth 0.241 → 0.061 mm
+  (−75 %); measurement error over the floor 0.97 on the whole survey (figures
+  re-measured on 2026-12-20; 3.7×, 0.059 mm and 0.92 taken mid-change; 0.83 with
+  the floor before 2026-12-15, which assumed each offset uncertain by 0.05 m where the
   alignment misses by 0.001–0.033 m);
 * ``presag`` (the contact wire hung level where the line says 0.055 m of pre-sag,
   1800 passes a month): share 4.0× the floor and 4.8× the measurement error, ranked
   first, significant (0 m of pre-sag kept), held-out RMSE 0.254 → 0.065 mm (−74 %)
   against a floor of 0.069 mm, truth 0.232 → 0.038 mm (−84 %); measurement error over
-  the floor 0.83 on the whole survey (0.69 before 2026-12-15; campaigns within 0.016 m
+  the floor 0.84 on the whole survey (0.69 before 2026-12-15; campaigns within 0.016 m
   of the wire, the white estimate 0.038 mm against the coach's 0.033 mm);
 * nulls (the Dutch line at 2000 passes a month, half reversed, seeds 601–605 in the
   bench, 605 in the suite, :data:`NULL_SEEDS`):
