@@ -96,7 +96,14 @@ def test_en50318_ranges_without_presag(speed):
     """Sensitivity, not the preset: the one input REFERENCE.md marks "unsure" is the
     0.055 m pre-sag. Without it every quantity falls inside its range at both speeds
     (and close to the published simulation of REFERENCE.md §2), which points at the
-    pre-sag as the input that differs from the standard's own table."""
+    pre-sag as the input that differs from the standard's own table.
+
+    Measured 2026-12-20 at 300 km/h: REFERENCE.md §2's independent implementation, with
+    the 0.055 m, has σ 35.2 N and 61.4 mm of uplift; here the pre-sag seen by the
+    pantograph gives 44.9 N and 49.6 mm, pre-sag 0.02 m 34.5 N and 57.9 mm, and the
+    pre-sag kept in the dropper lengths but not in the profile the pantograph follows
+    30.5 N and 64.5 mm. No handling of the 0.055 m tried here reproduces it; without
+    pre-sag (33.7 N, 62.5 mm) this model comes nearest."""
     stats = _statistics_without_presag(speed)
     outside = {
         k: round(stats[k], 1) for k, (lo, hi) in RANGES[speed].items() if not lo <= stats[k] <= hi
