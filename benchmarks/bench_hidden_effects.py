@@ -43,7 +43,7 @@ of the resampling error, part 3 assuming 0.025 m; docs/noise-floor.md), ``--both
   (running_direction), 1.48 (steady_arm_mass), 1.69 (presag), 1.34
   (concentrated_mass), 3.61 (second_pantograph), 2.38 (speed_spread), 1.18 (removal),
   1.34–1.71 (nulls 601–605); with the offsets the truth's loss alone gives the
-  campaigns, 0.89–1.17 on all of them.
+  campaigns, 0.90–1.18 on all of them.
 * both ways: ``steady_arm_mass`` 3.9×: 0.238 → 0.086 (−64 %), floor 0.056, truth −75 %;
   ``presag`` 4.0×: 0.254 → 0.065 (−74 %), floor 0.069, truth −84 %; whole survey 0.97
   and 0.84; nulls 0.86–0.98, 0 significant of 25 fits.

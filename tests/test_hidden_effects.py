@@ -292,7 +292,7 @@ def test_what_the_floor_misses_on_heavy_wear_is_the_worn_pattern_moving(name):
     (cwa.analysis.alignment.loss_induced_shift_m) must be where the alignment left
     them (0.1–0.5 m off the wire), to 0.03 m (measured: within 0.026 m), and with
     them as further misalignments the floor must match the whole survey's measurement
-    error within the issue's 20 % (measured 0.90–1.17×). The floor itself cannot
+    error within the issue's 20 % (measured 0.90–1.18×). The floor itself cannot
     use them: they need the noise-free loss, which a survey does not have (see
     cwa.compare.scores). Where the pattern stays (arcing, joule, running_direction) the
     offsets are near 0 and the floor is the error either way.

@@ -97,10 +97,10 @@ known; the figures, and every lead measured and left out, are in docs/noise-floo
 * Under heavy one-way wear the worn pattern moves downstream from year to year (a worn
   spot raises the force just after it) and the correlation alignment follows the
   pattern, not the wire; nothing in the thickness alone tells that movement from a
-  campaign offset, so the floor under-states: 1.34–1.70× on five null trials at
+  campaign offset, so the floor under-states: 1.34–1.71× on five null trials at
   0.73 mm a year, 1.3 at 0.5 mm a year. With the offsets the noise-free loss alone
   causes (:func:`cwa.analysis.alignment.loss_induced_shift_m`, passed as
-  ``relative_shift_m``) it matches again (0.89–1.17× on all fourteen one-way trial
+  ``relative_shift_m``) it matches again (0.90–1.18× on all fourteen one-way trial
   surveys), so the formula is right and what a real survey lacks is the noise-free
   loss. The comparison reports a second floor with the base model's forecast of the
   movement (:func:`cwa.compare.alignment_check.forecast_alignment_check`) and notes the
