@@ -124,6 +124,11 @@ def test_outputs_and_diagnosis(full_run):
     assert "low_force" in {c["effect"] for c in d["candidates"]}
     for key in ("binarisation", "residual_by_class", "residual_psd_peaks", "failures"):
         assert key in d
+    # each correlation carries its p-value on the effective bins, never more than the bins
+    for name, c in d["residual_correlations"].items():
+        if c["r"] is not None:
+            assert 0.0 <= c["p_value"] <= 1.0, name
+            assert 3.0 <= c["n_effective"] <= c["n_bins"], name
 
 
 def test_residual_table_reproduces_the_final_rmse(full_run):

@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+from scipy.signal import lfilter
+from scipy.stats import pearsonr
 from test_compare_scores import aligned_example
 
 from cwa.compare.locations import (
@@ -10,6 +12,7 @@ from cwa.compare.locations import (
     survey_location_classes,
 )
 from cwa.compare.residuals import (
+    effective_bins,
     residual_by_class,
     residual_correlations,
     residual_segments,
@@ -100,6 +103,81 @@ def test_residual_correlations_match_numpy():
     assert result["inverse_force_per_n"].r < -0.8
     assert result["force_n"].n_bins == X_M.size
     assert distance.max() == pytest.approx(30.0)
+
+
+def _ar1(rng, phi, n=X_M.size):
+    """AR(1) noise of unit innovations: smooth along the line for phi near 1."""
+    return lfilter([1.0], [1.0, -phi], rng.normal(size=n))
+
+
+def test_correlation_p_value_keeps_its_size_on_smooth_independent_bins():
+    """Independent but smooth residual and quantity: p < 0.05 one time in twenty.
+
+    300 draws of a residual that is AR(1) with φ = 0.9 along the line (a correlation
+    length of 10 bins, as a residual that follows the force has) against three
+    quantities unrelated to it: another such series, the span's sine (force and
+    distance from support repeat with the span) and the position (a ramp). Counting
+    every bin as independent rejects about half the time (measured 0.52 against the AR
+    series); with the effective bins the rate must be the nominal 5 %: within
+    0.01–0.09, ±3 binomial SE of 300 draws (measured 0.033–0.043).
+    """
+    rng = np.random.default_rng(11)
+    quantities = {
+        "smooth": None,
+        "span": np.sin(2 * np.pi * X_M / 60.0),
+        "ramp": X_M.copy(),
+    }
+    rejected = dict.fromkeys(quantities, 0)
+    naive = 0
+    draws = 300
+    for _ in range(draws):
+        residual = _ar1(rng, 0.9)
+        quantities["smooth"] = _ar1(rng, 0.9)
+        result = residual_correlations(residual, quantities)
+        for name in quantities:
+            rejected[name] += result[name].p_value < 0.05
+        naive += pearsonr(residual, quantities["smooth"]).pvalue < 0.05
+    assert naive / draws > 0.3
+    for name, count in rejected.items():
+        assert 0.01 <= count / draws <= 0.09, (name, count / draws)
+
+
+def test_effective_bins_are_the_count_for_white_bins_and_bartletts_for_ar1():
+    """White bins count fully; two AR(1) series with φ give n(1 − φ²)/(1 + φ²).
+
+    That is Bartlett's variance of r for two independent AR(1) series, summed to all
+    lags; the estimate sums the sample autocorrelations to n/5 lags. Tolerance 25 %:
+    over 20 draws the median of the estimate (noisy products of sample autocorrelations
+    at long lags) lies within it (measured 126 against 126 for φ = 0.9).
+    """
+    rng = np.random.default_rng(12)
+    n = X_M.size
+    white = [effective_bins(rng.normal(size=n), rng.normal(size=n)) for _ in range(20)]
+    assert np.min(white) > 0.9 * n
+    smooth = [effective_bins(_ar1(rng, 0.9), _ar1(rng, 0.9)) for _ in range(20)]
+    assert np.median(smooth) == pytest.approx(n * (1 - 0.81) / (1 + 0.81), rel=0.25)
+
+
+def test_a_real_link_survives_the_effective_bins_and_gaps_do_not_change_them():
+    """A residual that follows 1/force through smooth noise is still found (p < 1e-3);
+    a few dropouts (NaN bins) leave the effective bins nearly as they are.
+
+    The force varies irregularly along the line (AR(1), 21 N RMS). A force that only
+    repeats with the span would leave few effective bins, rightly: any residual that
+    repeats with the span correlates with it, by its phase alone.
+    """
+    rng = np.random.default_rng(13)
+    force = 150 + 10 * _ar1(rng, 0.9)
+    residual = 0.1 * (150.0 / force - 1.0) + 0.01 * _ar1(rng, 0.9)
+    quantities = standard_quantities(X_M, force, np.zeros_like(force), X_M % 60.0)
+    whole = residual_correlations(residual, quantities)["inverse_force_per_n"]
+    assert whole.r > 0.4 and whole.p_value < 1e-3  # measured r 0.51, p 1e-11
+    assert whole.n_effective < 0.5 * whole.n_bins
+    gapped = residual.copy()
+    gapped[rng.choice(X_M.size, 30, replace=False)] = np.nan
+    holes = residual_correlations(gapped, quantities)["inverse_force_per_n"]
+    assert holes.n_bins == X_M.size - 30
+    assert holes.n_effective == pytest.approx(whole.n_effective, rel=0.1)
 
 
 def _measurement_error(seed):

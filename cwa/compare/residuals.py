@@ -14,8 +14,11 @@ location class is that of the bin with the largest |residual|
 The residual's spectrum is the project's AR estimate (:func:`cwa.analysis.spectrum.ar_spectrum`)
 with its peaks labelled by the catenary's lengths (dropper spacing, half span, span,
 two spans). Correlations with simulated quantities are Pearson's r
-(``scipy.stats.pearsonr``); their p-values assume independent bins and so overstate
-the evidence for spatially smooth quantities — read r, not p.
+(``scipy.stats.pearsonr``). Neighbouring bins are not independent: force, distance from
+support and a residual that follows them are smooth along the line and repeat with the
+span, so the p-value is taken with an effective number of bins (Bartlett's variance of
+r between two autocorrelated series, :func:`effective_bins`), not with their count,
+which would make a weak correlation of two smooth quantities look certain.
 """
 
 from __future__ import annotations
@@ -26,6 +29,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.ndimage import label, uniform_filter1d
 from scipy.stats import pearsonr
+from scipy.stats import t as student_t
+from statsmodels.tsa.stattools import acf
 
 from cwa.analysis.gaps import bridge_gaps
 from cwa.analysis.spectrum import ARSpectrum, SpectralPeak, ar_spectrum, spectral_peaks
@@ -35,6 +40,9 @@ from cwa.errors import InputError
 
 DEFAULT_WINDOW_M = 2.0
 DEFAULT_Z = 4.0
+# the summary names a correlation a link below this p: 0.05 shared by the five
+# quantities correlated (Bonferroni)
+CORRELATION_P_VALUE = 0.01
 
 
 @dataclass(frozen=True)
@@ -278,14 +286,19 @@ class Correlation:
     r : float
         Correlation coefficient [-].
     p_value : float
-        Two-sided p-value under independent bins (optimistic for smooth quantities).
+        Two-sided p-value of r ≠ 0 with ``n_effective`` bins (t-test, n_effective − 2
+        degrees of freedom).
     n_bins : int
         Bins where both are finite.
+    n_effective : float
+        Effective number of independent bins (:func:`effective_bins`), at most
+        ``n_bins``.
     """
 
     r: float
     p_value: float
     n_bins: int
+    n_effective: float = float("nan")
 
 
 def standard_quantities(
@@ -308,10 +321,39 @@ def standard_quantities(
     }
 
 
+def effective_bins(x, y) -> float:
+    """Effective number of independent bins for the correlation of ``x`` with ``y``.
+
+    Bartlett's large-sample variance of r between two series with autocorrelations
+    ρx, ρy and no correlation between them, as Pyper & Peterman (1998) weight it:
+    1/n_eff = 1/n + (2/n) Σ_{j=1}^{n/5} (n − j)/n · ρx(j) ρy(j). Bins where either is
+    NaN are left out of the lag products (statsmodels' ``acf``, missing="conservative")
+    without closing the gap, so that lags stay distances along the line. Clipped to
+    3…n: a sum of noisy products can dip below zero where neither series is correlated.
+    """
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    gap = ~(np.isfinite(x) & np.isfinite(y))
+    x = np.where(gap, np.nan, x)
+    y = np.where(gap, np.nan, y)
+    n = int((~gap).sum())
+    lags = min(n // 5, x.size - 1)
+    if lags < 1:
+        return float(n)
+    rho_x = acf(x, nlags=lags, fft=False, missing="conservative")[1:]
+    rho_y = acf(y, nlags=lags, fft=False, missing="conservative")[1:]
+    j = np.arange(1, lags + 1)
+    inverse = 1.0 / n + 2.0 / n * np.sum((n - j) / n * rho_x * rho_y)
+    return float(np.clip(1.0 / inverse if inverse > 0 else n, 3.0, n))
+
+
 def residual_correlations(
     residual_mm, quantities: Mapping[str, np.ndarray]
 ) -> dict[str, Correlation]:
-    """Pearson correlation of the residual with every quantity (NaN when one is constant)."""
+    """Pearson correlation of the residual with every quantity (NaN when one is constant).
+
+    The p-value counts the bins as :func:`effective_bins` does, not one per bin.
+    """
     r = np.asarray(residual_mm, dtype=float)
     out = {}
     for name, values in quantities.items():
@@ -323,6 +365,18 @@ def residual_correlations(
         if n < 3 or np.ptp(v[both]) == 0 or np.ptp(r[both]) == 0:
             out[name] = Correlation(float("nan"), float("nan"), n)
             continue
-        result = pearsonr(r[both], v[both])
-        out[name] = Correlation(float(result.statistic), float(result.pvalue), n)
+        coefficient = float(pearsonr(r[both], v[both]).statistic)
+        n_eff = effective_bins(r, v)
+        out[name] = Correlation(coefficient, correlation_p_value(coefficient, n_eff), n, n_eff)
     return out
+
+
+def correlation_p_value(r: float, n_effective: float) -> float:
+    """Two-sided p-value of a correlation r from ``n_effective`` independent pairs."""
+    dof = n_effective - 2.0
+    if dof <= 0:
+        return float("nan")
+    if abs(r) >= 1.0:
+        return 0.0
+    t_value = abs(r) * np.sqrt(dof / (1.0 - r * r))
+    return float(2.0 * student_t.sf(t_value, dof))

@@ -16,6 +16,7 @@ from collections.abc import Mapping
 from cwa.compare.alignment_check import misplaced_campaigns
 from cwa.compare.calibration import LadderRung
 from cwa.compare.periodicity import REPEAT_P_VALUE
+from cwa.compare.residuals import CORRELATION_P_VALUE
 from cwa.compare.run import Comparison
 
 
@@ -191,6 +192,34 @@ def _periodicity_lines(comparison: Comparison) -> list[str]:
     ]
 
 
+_QUANTITY_WORDS = {
+    "force_n": "force",
+    "inverse_force_per_n": "1/force",
+    "contact_loss_fraction": "contact loss",
+    "distance_from_support_m": "distance from support",
+    "position_m": "position along the line",
+}
+
+
+def _correlation_line(comparison: Comparison) -> list[str]:
+    """The residual's correlations with the simulation, with p from the effective bins."""
+    parts = []
+    for name, c in comparison.correlations.items():
+        words = _QUANTITY_WORDS.get(name, name)
+        if math.isnan(c.r):
+            parts.append(f"{words} — (constant)")
+        else:
+            parts.append(f"{words} {c.r:+.2f} (p = {c.p_value:.2g})")
+    if not parts:
+        return []
+    return [
+        "residual against the simulation: "
+        + ", ".join(parts)
+        + f" [Pearson's r; p with the bins' autocorrelation counted, under "
+        f"{CORRELATION_P_VALUE:g} a link for one of five quantities tried]"
+    ]
+
+
 def summary_lines(comparison: Comparison) -> list[str]:
     """The comparison in plain words, one finding a line."""
     base = comparison.ladder[0]
@@ -233,6 +262,7 @@ def summary_lines(comparison: Comparison) -> list[str]:
                 f"less than two bootstrap SE ({closest.verdict.two_se_mm:.4f} mm)"
             )
     lines += _periodicity_lines(comparison)
+    lines += _correlation_line(comparison)
     lines.append(f"{len(comparison.failures)} stretch(es) where the residual is significant")
     for seg in comparison.failures[:5]:
         lines.append(
@@ -335,7 +365,12 @@ def diagnosis_dict(comparison: Comparison) -> dict:
             ]
         ),
         "residual_correlations": {
-            name: {"r": _number(c.r), "n_bins": c.n_bins}
+            name: {
+                "r": _number(c.r),
+                "p_value": _number(c.p_value),
+                "n_bins": c.n_bins,
+                "n_effective": _number(c.n_effective),
+            }
             for name, c in comparison.correlations.items()
         },
         "residual_periodicity": _periodicity_dict(comparison),
