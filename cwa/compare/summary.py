@@ -2,7 +2,8 @@
 
 The words are what ``cwa compare`` prints and the report quotes: the baseline against
 the noise floor, what each added effect did and the mechanism it stands for (the error
-ladder), the best candidate or that none helps, and the failures with what the
+ladder), the best candidate or that none helps, whether the residual repeats with the
+span, its correlations with the simulated quantities, and the failures with what the
 simulation shows there. :func:`diagnosis_dict` holds all of it, positions in survey
 metres. Nothing here computes: every number comes from
 :class:`cwa.compare.run.Comparison`.
