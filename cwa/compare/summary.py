@@ -216,8 +216,8 @@ def _correlation_line(comparison: Comparison) -> list[str]:
     return [
         "residual against the simulation: "
         + ", ".join(parts)
-        + f" [Pearson's r; p with the bins' autocorrelation counted, under "
-        f"{CORRELATION_P_VALUE:g} a link for one of five quantities tried]"
+        + " [Pearson's r; p counts the bins' autocorrelation; below "
+        f"{CORRELATION_P_VALUE:g} (0.05 shared by the five quantities) a link]"
     ]
 
 
