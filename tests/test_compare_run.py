@@ -24,7 +24,7 @@ from cwa.compare.simulations import (
     simulate_wires,
     wear_offset,
 )
-from cwa.compare.summary import diagnosis_dict, explain_step, summary_lines
+from cwa.compare.summary import diagnosis_dict, explain_step, force_words, summary_lines
 from cwa.errors import InputError
 from cwa.sim.model import RunSettings
 from cwa.sim.toml_io import read_case_toml
@@ -435,6 +435,15 @@ def test_an_effect_with_loss_in_two_calibration_bins_is_not_fitted(tmp_path):
     assert any("'two_bins' leaves a loss in only 2 bin(s)" in n for n in chosen.warnings)
 
 
+def test_a_force_near_zero_is_not_printed_as_zero():
+    # "min 0 N" beside "no contact loss" read as a contradiction on a C440 survey whose
+    # stretch came within 0.008 N of losing contact; only an exact 0 prints as 0
+    assert force_words(0.00786) == "0.0079 N"
+    assert force_words(0.0) == "0 N"
+    assert force_words(1.75) == "1.8 N"
+    assert force_words(20.3) == "20 N"
+
+
 def test_failure_lines_say_what_the_simulation_shows_there(comparison):
     """Issue 5 item 2: each failure with mean and minimum force, contact loss and
     current; a stretch that never lost contact says so instead of 'up to 0.0 %'."""
@@ -443,8 +452,8 @@ def test_failure_lines_say_what_the_simulation_shows_there(comparison):
     assert shown, "the tiny comparison has no failure to describe"
     for seg in shown:
         (line,) = [ln for ln in lines if ln.startswith(f"  {seg.start_m:.1f}–{seg.end_m:.1f} m")]
-        assert f"mean force {seg.simulated['mean_force_n']['mean']:.0f} N" in line
-        assert f"min {seg.simulated['min_force_n']['min']:.0f} N" in line
+        assert f"mean force {force_words(seg.simulated['mean_force_n']['mean'])}" in line
+        assert f"min {force_words(seg.simulated['min_force_n']['min'])}" in line
         worst = seg.simulated["contact_loss_fraction"]["max"]
         assert ("no contact loss" in line) == (worst == 0)
         current = seg.simulated["current_a"]["mean"]

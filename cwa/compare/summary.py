@@ -75,12 +75,21 @@ def explain_step(comparison: Comparison, rung: LadderRung, previous: LadderRung)
     )
 
 
+def force_words(force_n: float) -> str:
+    """A force [N] for the summary: whole newtons, two digits below 10 N.
+
+    A minimum force of 0.008 N printed as "min 0 N" beside "no contact loss" reads as a
+    contradiction; the wire nearly left the strip there but did not.
+    """
+    return f"{force_n:.0f} N" if abs(force_n) >= 10 else f"{force_n:.2g} N"
+
+
 def _simulated_words(simulated: Mapping[str, Mapping[str, float]]) -> str:
     parts = []
     if "mean_force_n" in simulated:
-        parts.append(f"mean force {simulated['mean_force_n']['mean']:.0f} N")
+        parts.append(f"mean force {force_words(simulated['mean_force_n']['mean'])}")
     if "min_force_n" in simulated:
-        parts.append(f"min {simulated['min_force_n']['min']:.0f} N")
+        parts.append(f"min {force_words(simulated['min_force_n']['min'])}")
     if "contact_loss_fraction" in simulated:
         worst = simulated["contact_loss_fraction"]["max"]
         parts.append(f"contact loss up to {100 * worst:.1f} %" if worst > 0 else "no contact loss")
