@@ -91,6 +91,7 @@ from cwa.sim.model import Catenary, ContactOffset, Pantograph, RunSettings, poin
 from cwa.sim.results import SimulationResult
 from cwa.sim.run import simulate
 from cwa.sim.statics import find_shape
+from cwa.survey import PLAUSIBLE_THICKNESS_MM
 from cwa.wear.evolution import (
     MONTHS_PER_YEAR,
     EvolutionResult,
@@ -518,6 +519,18 @@ def synthesize_survey(
     ):
         messages.append("arcing is in the truth but no pass lost contact: it adds no wear")
     years = truth.first_year + np.arange(truth.years)
+    if evolution.months_to_threshold is not None:
+        # the synthesis does not stop there (stop_at_threshold=False): the trials want
+        # heavy wear, and a survey past the limit is what the replacement decisions of
+        # `cwa analyze` are for
+        months = evolution.months_to_threshold
+        campaign = truth.first_year - 1 + max(1, math.ceil(months / MONTHS_PER_YEAR - 1e-9))
+        messages.append(
+            f"the thinnest bin reaches the replacement threshold "
+            f"({evolution.threshold_mm:.2f} mm) after {months:.0f} months of traffic, by the "
+            f"{campaign} campaign; a line in service would be rewired there, the synthetic "
+            "wire wears on"
+        )
     bin_start = start_m + dx * np.arange(n_bins)
     thickness = evolution.thickness_mm[1:]
     true_bins = [bin_profile(fine_position, t, bin_start, artefacts) for t in thickness]
@@ -534,6 +547,7 @@ def synthesize_survey(
         artefacts,
         np.random.default_rng(survey_seq),
     )
+    _check_readable(survey)
 
     effects_record = [
         {"effect": name, "term": type(term).__name__, "parameters": _term_parameters(term)}
@@ -583,6 +597,28 @@ def synthesize_survey(
         record=record,
     )
     return SyntheticSurvey(survey, truth_out, evolution)
+
+
+def _check_readable(survey: pd.DataFrame) -> None:
+    """Refuse a survey that :func:`cwa.survey.read_survey` would refuse.
+
+    Enough traffic without current wears a hot spot nearly through in a few years (the
+    Dutch line, 100 passes a day, no current: 1.3 mm a year on average, a bin down to
+    0.6 mm in the third); no survey of that wire can exist, and analyse or compare would
+    reject the file anyway, so it is not written.
+    """
+    low, _ = PLAUSIBLE_THICKNESS_MM
+    for column in ("min_thickness_mm", "avg_thickness_mm"):
+        values = survey[column].to_numpy(dtype=float)
+        below = np.flatnonzero(np.isfinite(values) & (values < low))
+        if below.size:
+            i = below[np.argmin(values[below])]
+            depth = "through" if values[i] <= 0 else f"down to {values[i]:g} mm"
+            raise InputError(
+                f"the truth wears the wire {depth} ({column} at "
+                f"{survey['position_m'].iloc[i]:g} m in {survey['year'].iloc[i]}), below the "
+                f"{low:g} mm a survey may hold; give fewer passes or fewer years"
+            )
 
 
 def truth_height_irregularity(catenary: Catenary, truth: TruthSettings) -> ContactOffset | None:

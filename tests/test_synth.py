@@ -395,6 +395,9 @@ def test_cli_same_seed_same_files_other_seed_other_survey(tiny, tmp_path, capsys
         ({"--truth-presag-m": "-0.01"}, "pre-sag must be >= 0 m"),
         ({"--truth-presag-m": "1"}, "pre-sag of 1 m cannot hang on this line"),
         ({"--truth-height-irregularity-mm": "-1"}, "height irregularity's RMS must be >= 0"),
+        # traffic that wears a bin below what a survey may hold: read_survey would refuse
+        # the file, so none is written
+        ({"--passes-per-day": "20000"}, "below the 2 mm a survey may hold"),
     ],
 )
 def test_cli_bad_input_exit_2_one_line_no_output(tiny, tmp_path, capsys, change, message):
@@ -422,3 +425,20 @@ def test_arcing_without_contact_loss_is_flagged():
     assert any("no pass lost contact" in m for m in made.truth.record["warnings"])
     plain = _synth(truth=_truth(effects=("mechanical",), years=1))
     np.testing.assert_allclose(made.truth.avg_loss_mm, plain.truth.avg_loss_mm, atol=1e-12)
+
+
+def test_the_replacement_threshold_is_flagged_by_the_campaign_that_first_passes_it():
+    # heavy traffic on the stand-in: the noise-free thinnest bin of the analysed section
+    # passes the wire's threshold in the third year (30 months); the warning names the first
+    # campaign at or below it
+    made = _synth(truth=_truth(passes_per_month=60000.0))
+    evo = made.evolution
+    assert evo.months_to_threshold is not None
+    thinnest = evo.thickness_mm[1:, evo.in_section].min(axis=1)
+    first = int(np.flatnonzero(thinnest <= evo.threshold_mm)[0])
+    (message,) = [m for m in made.truth.record["warnings"] if "replacement threshold" in m]
+    assert f"by the {made.truth.years[first]} campaign" in message
+    assert f"({evo.threshold_mm:.2f} mm)" in message
+    quiet = _synth(truth=_truth(passes_per_month=300.0))
+    assert quiet.evolution.months_to_threshold is None
+    assert not any("replacement threshold" in m for m in quiet.truth.record["warnings"])
