@@ -389,6 +389,26 @@ def test_summary_of_a_significant_candidate_says_why_what_and_how_to_add_it(comp
     assert not any("also significant" in line for line in lines)
 
 
+def test_a_significant_candidate_on_a_model_within_the_noise_floor_is_flagged(comparison):
+    # a heavily worn two-campaign survey (cwa synth, Dutch line, mechanical truth, 100
+    # passes a day, seed 1) had speed_spread "significant" at 0.179 → 0.159 mm against a
+    # floor of 0.222 mm, while against the noise-free truth it went 0.107 → 0.143 mm: it
+    # fitted the measurement error. The summary says so beside such a candidate
+    best = comparison.candidates[0]
+    strong = dataclasses.replace(best, verdict=dataclasses.replace(best.verdict, significant=True))
+    rmse = comparison.final.result.scores.rmse_mm
+
+    def caution(floor_mm: float) -> bool:
+        floors = np.append(np.asarray(comparison.floor_pair_mm)[:-1], floor_mm)
+        lines = summary_lines(
+            dataclasses.replace(comparison, candidates=[strong], floor_pair_mm=floors)
+        )
+        return any("already within the noise floor" in line for line in lines)
+
+    assert caution(1.2 * rmse)
+    assert not caution(0.8 * rmse)
+
+
 def test_an_effect_absent_from_the_calibration_intervals_is_not_fitted(comparison, tmp_path):
     # 150 N of uplift at 170 km/h on the tiny line: the pantograph never loses contact,
     # so arcing leaves no loss to calibrate its factor on. Chosen by the user it stays,

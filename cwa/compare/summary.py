@@ -126,6 +126,17 @@ def _best_candidate_lines(comparison: Comparison, helpful) -> list[str]:
         f"  without it the model assumes: {effect.without}",
         f"  add it: rerun cwa compare with --effects {effects_option(comparison, best.effect)}",
     ]
+    if comparison.final.result.scores.rmse_mm <= floor:
+        # the rule (two bootstrap SE, BIC) does not look at the floor: a model already
+        # within it can still be "improved" by a candidate that fits the measurement
+        # error: on a heavily worn two-campaign synthetic survey speed_spread lowered the
+        # RMSE against the measurement (0.179 → 0.159 mm, floor 0.222 mm) and raised it
+        # against the noise-free truth (0.107 → 0.143 mm)
+        lines.append(
+            "  but the model is already within the noise floor: what is left may be "
+            "measurement error the candidate happens to fit; confirm it on more campaigns "
+            "or with known campaign offsets (--campaign-offset)"
+        )
     if len(helpful) > 1:
         # a second effect can mimic part of the first's signature; the ladder decides
         others = ", ".join(f"{c.effect} ({c.rmse_mm:.4f} mm)" for c in helpful[1:])
