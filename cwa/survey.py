@@ -32,6 +32,7 @@ import numpy as np
 import pandas as pd
 
 from cwa.errors import InputError
+from cwa.tables import numeric_column, read_table, row_label
 
 #: Accepted header variants (matched case-insensitively, spaces/dashes as underscores).
 COLUMN_ALIASES: dict[str, tuple[str, ...]] = {
@@ -111,79 +112,6 @@ def _suggest(path: Path, columns: list[str], wanted: str) -> str:
     return f"{path}: no column {wanted!r}{hint}; found columns: {found}"
 
 
-def _read_table(path: Path) -> pd.DataFrame:
-    if not path.exists():
-        raise InputError(f"{path}: file does not exist")
-    if path.is_dir():
-        raise InputError(f"{path}: is a folder, expected a CSV or Parquet file")
-    with path.open("rb") as fh:
-        head = fh.read(4096)
-    if head[:4] == b"PAR1":
-        try:
-            return pd.read_parquet(path)
-        except Exception as exc:  # pyarrow raises several types for corrupt files
-            raise InputError(f"{path}: unreadable Parquet file ({exc})") from None
-    if path.suffix.lower() in (".parquet", ".pq"):
-        raise InputError(f"{path}: not a Parquet file (no PAR1 magic bytes)")
-    if not head.strip():
-        raise InputError(f"{path}: file is empty, expected a header and one row per bin")
-    if b"\x00" in head:
-        raise InputError(f"{path}: binary content, expected a CSV or Parquet file")
-    try:
-        text_head = head.decode("utf-8-sig")
-    except UnicodeDecodeError:
-        raise InputError(f"{path}: not UTF-8 text, expected a CSV or Parquet file") from None
-    first_line = text_head.splitlines()[0]
-    sep = ";" if first_line.count(";") > first_line.count(",") else ","
-    try:
-        # Read everything as text so that non-numeric cells can be reported by row.
-        return pd.read_csv(
-            path,
-            sep=sep,
-            dtype=str,
-            keep_default_na=False,
-            skipinitialspace=True,
-            encoding="utf-8-sig",
-        )
-    except (pd.errors.ParserError, UnicodeDecodeError) as exc:
-        detail = str(exc).splitlines()[0].replace("Error tokenizing data. C error: ", "")
-        raise InputError(
-            f"{path}: not a readable CSV file ({detail}); expected a CSV or Parquet survey"
-        ) from None
-
-
-def _row_label(path: Path, index: int, is_csv: bool) -> str:
-    # Index 0 is the first data row: line 2 of a CSV file (line 1 is the header).
-    return f"line {index + 2}" if is_csv else f"row {index + 1}"
-
-
-def _numeric(
-    path: Path, df: pd.DataFrame, raw: str, canon: str, is_csv: bool, allow_empty: bool
-) -> np.ndarray:
-    col = df[raw]
-    if pd.api.types.is_numeric_dtype(col):
-        values = col.to_numpy(dtype=float)
-        bad = np.zeros(values.size, dtype=bool)
-    else:
-        text = col.astype(str).str.strip()
-        empty = text.isin(["", "nan", "NaN", "NA", "null", "None"])
-        values = pd.to_numeric(text.where(~empty, None), errors="coerce").to_numpy(dtype=float)
-        bad = ~empty.to_numpy() & ~np.isfinite(values)
-    if bad.any():
-        i = int(np.flatnonzero(bad)[0])
-        raise InputError(
-            f"{path}: {_row_label(path, i, is_csv)}, column {raw!r}: "
-            f"{df[raw].iloc[i]!r} is not a number (expected {canon} as a number)"
-        )
-    if not allow_empty and not np.isfinite(values).all():
-        i = int(np.flatnonzero(~np.isfinite(values))[0])
-        raise InputError(
-            f"{path}: {_row_label(path, i, is_csv)}, column {raw!r}: empty cell "
-            f"(every row needs {canon})"
-        )
-    return values
-
-
 def _years_from_dates(path: Path, df: pd.DataFrame, raw: str, is_csv: bool):
     text = df[raw].astype(str).str.strip()
     dates = pd.to_datetime(text, format="ISO8601", errors="coerce")
@@ -191,7 +119,7 @@ def _years_from_dates(path: Path, df: pd.DataFrame, raw: str, is_csv: bool):
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
         raise InputError(
-            f"{path}: {_row_label(path, i, is_csv)}, column {raw!r}: {text.iloc[i]!r} is not "
+            f"{path}: {row_label(path, i, is_csv)}, column {raw!r}: {text.iloc[i]!r} is not "
             "an ISO date (expected YYYY-MM-DD)"
         )
     year = dates.dt.year.to_numpy()
@@ -232,9 +160,8 @@ def read_survey(path: str | Path) -> pd.DataFrame:
         average, or duplicated (section, wire, year, position) rows.
     """
     path = Path(path)
-    raw = _read_table(path)
-    with path.open("rb") as fh:
-        is_csv = fh.read(4) != b"PAR1"
+    raw = read_table(path, "one row per bin")
+    is_csv = raw.attrs["is_csv"]
     columns = [str(c) for c in raw.columns]
     if raw.empty:
         if columns:
@@ -254,11 +181,11 @@ def read_survey(path: str | Path) -> pd.DataFrame:
 
     out = pd.DataFrame(index=raw.index)
     if "year" in inverse:
-        year = _numeric(path, raw, inverse["year"], "year", is_csv, allow_empty=False)
+        year = numeric_column(path, raw, inverse["year"], "year", is_csv, allow_empty=False)
         if np.any(year != np.round(year)) or np.any((year < 1900) | (year > 2200)):
             i = int(np.flatnonzero((year != np.round(year)) | (year < 1900) | (year > 2200))[0])
             raise InputError(
-                f"{path}: {_row_label(path, i, is_csv)}, column {inverse['year']!r}: "
+                f"{path}: {row_label(path, i, is_csv)}, column {inverse['year']!r}: "
                 f"{raw[inverse['year']].iloc[i]!r} is not a calendar year (expected e.g. 2021)"
             )
         out["year"] = year.astype(int)
@@ -266,13 +193,13 @@ def read_survey(path: str | Path) -> pd.DataFrame:
     else:
         out["year"], out["epoch_year"] = _years_from_dates(path, raw, inverse["date"], is_csv)
 
-    out["position_m"] = _numeric(
+    out["position_m"] = numeric_column(
         path, raw, inverse["position_m"], "position_m [m]", is_csv, allow_empty=False
     )
     for kind in KINDS:
         canon = THICKNESS_COLUMNS[kind]
         if canon in inverse:
-            out[canon] = _numeric(path, raw, inverse[canon], f"{canon} [mm]", is_csv, True)
+            out[canon] = numeric_column(path, raw, inverse[canon], f"{canon} [mm]", is_csv, True)
         else:
             out[canon] = np.nan
     for name, default in (("section", "all"), ("wire", "1")):
@@ -281,7 +208,7 @@ def read_survey(path: str | Path) -> pd.DataFrame:
             if (text == "").any():
                 i = int(np.flatnonzero((text == "").to_numpy())[0])
                 raise InputError(
-                    f"{path}: {_row_label(path, i, is_csv)}, column {inverse[name]!r}: "
+                    f"{path}: {row_label(path, i, is_csv)}, column {inverse[name]!r}: "
                     f"empty cell (every row needs a {name} name when the column exists)"
                 )
             out[name] = text.to_numpy()
@@ -327,7 +254,7 @@ def _check_thickness(path, raw, out, inverse, kinds, is_csv) -> None:
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
             raise InputError(
-                f"{path}: {_row_label(path, i, is_csv)}, column {inverse[canon]!r}: "
+                f"{path}: {row_label(path, i, is_csv)}, column {inverse[canon]!r}: "
                 f"{values[i]:g} mm is not a plausible wire thickness "
                 f"(expected {low:g} to {high:g} mm)"
             )
@@ -339,7 +266,7 @@ def _check_thickness(path, raw, out, inverse, kinds, is_csv) -> None:
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
             raise InputError(
-                f"{path}: {_row_label(path, i, is_csv)}: min_thickness_mm {mn[i]:g} is above "
+                f"{path}: {row_label(path, i, is_csv)}: min_thickness_mm {mn[i]:g} is above "
                 f"avg_thickness_mm {avg[i]:g} (the minimum of a bin cannot exceed its average)"
             )
 
@@ -351,7 +278,7 @@ def _check_duplicates(path, out, is_csv) -> None:
         rows = np.flatnonzero(dup)
         first = out.iloc[rows[0]]
         same = rows[(out.iloc[rows][keys] == first[keys]).all(axis=1).to_numpy()]
-        where = " and ".join(_row_label(path, int(i), is_csv) for i in same[:2])
+        where = " and ".join(row_label(path, int(i), is_csv) for i in same[:2])
         raise InputError(
             f"{path}: {where} duplicate year {first['year']} at position "
             f"{first['position_m']:g} m (section {first['section']!r}, wire {first['wire']!r}); "

@@ -221,3 +221,47 @@ def test_height_irregularity_enters_like_wear(tiny, tmp_path, capsys):
     bad.write_text("x,offset_mm\n1,2\n")
     code, _, err = _run(capsys, [*args, "--height-irregularity", str(bad)])
     assert code == 2 and "position_m" in err
+
+
+@pytest.mark.parametrize(
+    ("text", "needle"),
+    [
+        ("position_m,offset_mm\n22,0.3\n26,\n30,0.3\n", "line 3, column 'offset_mm': empty cell"),
+        ("position_m,offset_mm\n22,0.3\n26,high\n", "line 3, column 'offset_mm': 'high'"),
+        ("position_m,offset_mm\n22,0.3\n26,1\n26,2\n", "line 3 and line 4: position 26 m twice"),
+        ("position_m,offset_mm\n22,0.3\n30,800\n", "line 3, column 'offset_mm': 800 mm"),
+        ("position_m,offset_mm\n22,0.003\n30,0.004\n", "look like metres"),
+        ("position_m,offset_mm\n500,1\n600,2\n", "miss the modelled line (0 to 60 m)"),
+        ("position_m,offset_mm\n22,0.3\n", "1 row(s)"),
+        ("position_m;offset_mm\n22;0,3\n30;0,3;7\n", "not a readable CSV"),
+    ],
+)
+def test_bad_height_irregularity_file_exit_2(tiny, tmp_path, capsys, text, needle):
+    irr = tmp_path / "irr.csv"
+    irr.write_text(text)
+    out_file = tmp_path / "forces.csv"
+    argv = ["--config", str(tiny), *TINY_ARGS, "--height-irregularity", str(irr)]
+    code, out, err = _run(capsys, [*argv, "--out", str(out_file)])
+    assert code == 2, err
+    assert str(irr) in err and needle in err, err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert not out_file.exists()
+    assert irr.read_text() == text
+
+
+def test_height_irregularity_rows_in_any_order_and_with_decimal_commas(tiny, tmp_path):
+    """A profile exported by a spreadsheet (semicolons, decimal commas, rows unsorted)
+    is the same profile as the sorted comma-separated one."""
+    from cwa.commands._case import read_height_irregularity
+    from cwa.sim import read_case_toml
+
+    catenary, _ = read_case_toml(tiny)
+    plain = tmp_path / "plain.csv"
+    plain.write_text("position_m,offset_mm\n22.0,0.3\n26.5,-1.25\n30.0,0.3\n")
+    local = tmp_path / "local.csv"
+    local.write_text("position_m;offset_mm\n30;0,3\n22,0;0,3\n26,5;-1,25\n")
+    a = read_height_irregularity(plain, catenary)
+    b = read_height_irregularity(local, catenary)
+    np.testing.assert_array_equal(a.position_m, [22.0, 26.5, 30.0])
+    np.testing.assert_array_equal(b.position_m, a.position_m)
+    np.testing.assert_array_equal(b.offset_mm, a.offset_mm)

@@ -53,6 +53,26 @@ def test_header_variants_case_insensitive(tmp_path):
     assert df["min_thickness_mm"].tolist() == [11.2, 11.4]
 
 
+@pytest.mark.parametrize("sep", [";", "\t"])
+def test_semicolon_or_tab_files_with_decimal_commas_read_as_the_comma_file(tmp_path, sep):
+    # A spreadsheet in a locale with a decimal comma exports "11,5" between semicolons.
+    local = GOOD.replace(",", sep).replace(".", ",")
+    assert "11,5" in local
+    expected = read_survey(write(tmp_path, GOOD, "comma.csv"))
+    df = read_survey(write(tmp_path, local, "local.csv"))
+    pd.testing.assert_frame_equal(df, expected)
+    # Decimal points are read there too, cell by cell.
+    df = read_survey(write(tmp_path, GOOD.replace(",", sep), "points.csv"))
+    pd.testing.assert_frame_equal(df, expected)
+
+
+def test_a_thousands_separator_is_not_guessed(tmp_path):
+    # "1.234,5" could be 1234.5 or a typo; the reader names the cell rather than guess.
+    text = "year;position_m;avg_thickness_mm\n2020;1.234,5;11,5\n"
+    with pytest.raises(InputError, match=r"line 2, column 'position_m': '1.234,5' is not a"):
+        read_survey(write(tmp_path, text))
+
+
 def test_iso_dates_give_year_and_decimal_epoch(tmp_path):
     text = "date,position_m,avg_thickness_mm\n2021-07-02,0,11.5\n2021-07-02,0.5,11.4\n"
     df = read_survey(write(tmp_path, text))

@@ -132,27 +132,69 @@ def survey_thickness_loss(
     return loss
 
 
-def read_height_irregularity(path: Path | None):
-    """Installation height irregularity from a CSV of position_m [m] and offset_mm [mm]."""
+HEIGHT_IRREGULARITY_LIMIT_MM = 500.0
+"""Largest installation height offset a profile may hold [mm]: contact-wire height is
+built to tens of millimetres, so larger values are a unit or column mistake."""
+
+
+def read_height_irregularity(path: Path | None, catenary=None):
+    """Installation height irregularity from a CSV or Parquet table.
+
+    Columns ``position_m`` (model positions [m], any order) and ``offset_mm`` (height
+    of the wire underside [mm], positive = higher). The profile is zero outside its
+    positions (:class:`cwa.sim.model.ContactOffset`); given ``catenary``, a profile
+    that does not reach the modelled line at all is an error, since it would change
+    nothing.
+    """
     if path is None:
         return None
-    import pandas as pd
+    import numpy as np
 
     from cwa.sim.model import ContactOffset
+    from cwa.tables import numeric_column, read_table, row_label
 
-    try:
-        df = pd.read_csv(path)
-    except (OSError, ValueError) as exc:
-        raise InputError(f"{path}: cannot read as CSV ({exc})") from None
-    missing = [c for c in ("position_m", "offset_mm") if c not in df.columns]
+    path = Path(path)
+    table = read_table(path, "one row per position")
+    is_csv = table.attrs["is_csv"]
+    headers = {str(c).strip().lower(): c for c in table.columns}
+    missing = [c for c in ("position_m", "offset_mm") if c not in headers]
     if missing:
-        raise InputError(f"{path}: missing column(s) {', '.join(missing)}")
-    try:
-        x = pd.to_numeric(df["position_m"]).to_numpy(float)
-        z = pd.to_numeric(df["offset_mm"]).to_numpy(float)
-    except ValueError:
-        raise InputError(f"{path}: position_m and offset_mm must be numbers") from None
-    return ContactOffset(x, z)
+        found = ", ".join(repr(str(c)) for c in table.columns) or "none"
+        raise InputError(
+            f"{path}: no column {', '.join(repr(c) for c in missing)}; found columns: "
+            f"{found} (expected position_m [m] and offset_mm [mm])"
+        )
+    if len(table) < 2:
+        raise InputError(f"{path}: {len(table)} row(s); a height profile needs at least 2")
+    x = numeric_column(path, table, headers["position_m"], "position_m [m]", is_csv, False)
+    z = numeric_column(path, table, headers["offset_mm"], "offset_mm [mm]", is_csv, False)
+    order = np.argsort(x, kind="stable")
+    same = np.flatnonzero(np.diff(x[order]) == 0)
+    if same.size:
+        i, j = sorted(order[same[0] : same[0] + 2])
+        raise InputError(
+            f"{path}: {row_label(path, i, is_csv)} and {row_label(path, j, is_csv)}: "
+            f"position {x[i]:g} m twice (expected one offset per position)"
+        )
+    big = np.abs(z) > HEIGHT_IRREGULARITY_LIMIT_MM
+    if big.any():
+        i = int(np.flatnonzero(big)[0])
+        raise InputError(
+            f"{path}: {row_label(path, i, is_csv)}, column {headers['offset_mm']!r}: "
+            f"{z[i]:g} mm is not a plausible height irregularity (expected millimetres, "
+            f"within ±{HEIGHT_IRREGULARITY_LIMIT_MM:g} mm)"
+        )
+    if 0 < np.max(np.abs(z)) < 0.1:
+        raise InputError(
+            f"{path}: column {headers['offset_mm']!r}: values of at most "
+            f"{np.max(np.abs(z)):.4f} look like metres; expected millimetres"
+        )
+    if catenary is not None and (x.max() <= 0 or x.min() >= catenary.length_m):
+        raise InputError(
+            f"{path}: positions {x.min():g} to {x.max():g} m miss the modelled line "
+            f"(0 to {catenary.length_m:g} m); position_m is a model position"
+        )
+    return ContactOffset(x[order], z[order])
 
 
 def add_height_irregularity_arguments(p) -> None:
@@ -195,7 +237,7 @@ def height_irregularity(choice: str, seed: int, catenary):
             f"--height-irregularity {choice}: neither none, low, high, an RMS in mm nor an "
             "existing file"
         )
-    return read_height_irregularity(path), {"kind": "file", "path": str(path)}
+    return read_height_irregularity(path, catenary), {"kind": "file", "path": str(path)}
 
 
 def traffic_speeds(speed_kmh: float, spread_kmh: float, speed_count: int):

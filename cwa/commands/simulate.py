@@ -122,7 +122,7 @@ def run(args) -> int:
     wear = survey_thickness_loss(
         args.wear, args.year, catenary, args.survey_offset_m, args.section, args.wire
     )
-    irregularity = read_height_irregularity(args.height_irregularity)
+    irregularity = read_height_irregularity(args.height_irregularity, catenary)
 
     from cwa.sim.run import simulate
 
