@@ -72,6 +72,17 @@ def check_writable(out_dir: Path, inputs: list[Path] | tuple = ()) -> None:
             )
 
 
+def check_not_an_input(out_file: Path, inputs) -> None:
+    """Refuse an output file that is one of the inputs (``None`` entries are skipped)."""
+    target = Path(out_file).resolve()
+    for inp in inputs:
+        if inp is not None and Path(inp).resolve() == target:
+            raise InputError(
+                f"--out {out_file}: is the input {inp}; choose another --out "
+                "(inputs are never overwritten)"
+            )
+
+
 @contextlib.contextmanager
 def output_folder(
     out_dir: str | Path,

@@ -265,3 +265,17 @@ def test_height_irregularity_rows_in_any_order_and_with_decimal_commas(tiny, tmp
     np.testing.assert_array_equal(a.position_m, [22.0, 26.5, 30.0])
     np.testing.assert_array_equal(b.position_m, a.position_m)
     np.testing.assert_array_equal(b.offset_mm, a.offset_mm)
+
+
+def test_forces_file_may_not_overwrite_an_input(tiny, tmp_path, capsys):
+    survey = tmp_path / "survey.csv"
+    rows = ["year,position_m,avg_thickness_mm,min_thickness_mm"]
+    rows += [f"2020,{0.5 * k:.1f},11.8,11.6" for k in range(41)]
+    survey.write_text("\n".join(rows) + "\n")
+    before = survey.read_bytes()
+    args = ["--config", str(tiny), *TINY_ARGS, "--wear", str(survey), "--year", "2020"]
+    for out in (survey, tmp_path / "sub" / ".." / "survey.csv"):
+        code, _, err = _run(capsys, [*args, "--out", str(out)])
+        assert code == 2 and "inputs are never overwritten" in err, err
+        assert len(err.strip().splitlines()) == 1
+    assert survey.read_bytes() == before

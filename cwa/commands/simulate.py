@@ -115,6 +115,10 @@ def _write_table(df, path: Path) -> None:
 def run(args) -> int:
     if args.out is not None and args.out.suffix.lower() not in _FORMATS:
         raise InputError(f"--out {args.out}: the forces file must end in .csv or .parquet")
+    if args.out is not None:
+        from cwa.outputs import check_not_an_input
+
+        check_not_an_input(args.out, (args.wear, args.config, args.height_irregularity))
     _finite_positive("trailing-distance-m", args.trailing_distance_m)
     _finite_positive("contact-stiffness-n-per-m", args.contact_stiffness_n_per_m)
     preset, catenary, pantograph = load_case(args.preset, args.config)
