@@ -15,7 +15,12 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 import pandas as pd
 
-from cwa.analysis.alignment import DEFAULT_MAX_SHIFT_M, AlignedSeries, align_survey
+from cwa.analysis.alignment import (
+    DEFAULT_MAX_SHIFT_M,
+    AlignedSeries,
+    align_survey,
+    alignment_notes,
+)
 from cwa.analysis.gaps import DEFAULT_MAX_GAP_M, bridge_gaps, fill_short_gaps
 from cwa.analysis.irregularities import Irregularity, find_irregularities
 from cwa.analysis.spectrum import (
@@ -171,7 +176,7 @@ def _spectra(series: AlignedSeries, kind: str, settings: AnalysisSettings, notes
 
 def analyze_series(series: AlignedSeries, kinds: list[str], settings: AnalysisSettings):
     """Run every analysis on one aligned series; see :class:`SeriesFindings`."""
-    notes: list[str] = []
+    notes: list[str] = alignment_notes(series)
     if series.years.size == 1:
         notes.append("single campaign: trends and loss rates need two or more campaigns")
     threshold = settings.resolved_threshold_mm()
@@ -314,6 +319,12 @@ def findings_to_dict(findings: list[SeriesFindings], settings: AnalysisSettings)
                     "shift_m": {str(y): _num(s, 4) for y, s in a.shift_m.items()},
                     "correlation": {str(y): _num(c, 4) for y, c in a.correlation.items()},
                     "given_years": [int(y) for y in a.given_years],
+                    "max_shift_m": _num(a.max_shift_m),
+                    # campaigns matching far better beyond the search (see warnings)
+                    "far_match": {
+                        str(y): {"shift_m": _num(m, 4), "correlation": _num(c, 4)}
+                        for y, (m, c) in a.far_match.items()
+                    },
                 },
                 "missing_bins": gaps,
                 "yearly": [

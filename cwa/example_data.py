@@ -142,8 +142,9 @@ def make_example_survey(
         raise ValueError("need one shift per campaign")
     rng = np.random.default_rng(seed)
     n_bins = int(round(length_m / sampling_interval_m))
-    # Extend the truth beyond the section so shifted campaigns still see wire.
-    pad = 4.0
+    # Extend the truth beyond the section so shifted campaigns still see wire (4 m, as
+    # the bundled survey was made with, or more for larger offsets).
+    pad = max(4.0, max(abs(float(s)) for s in shifts_m[:n_years]) + 1.0)
     # The wire is modelled on a fine grid; the coach's bins average and minimise it.
     fine_step = sampling_interval_m / FINE_SAMPLES_PER_BIN
     x = np.arange(-pad, length_m + pad, fine_step)

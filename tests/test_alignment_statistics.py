@@ -6,7 +6,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from cwa.analysis.alignment import align_survey, resample_to_grid
+from cwa.analysis.alignment import (
+    FAR_MATCH_MARGIN,
+    align_survey,
+    alignment_notes,
+    resample_to_grid,
+)
 from cwa.analysis.statistics import box_statistics, trend, yearly_statistics
 from cwa.errors import InputError
 from cwa.example_data import make_example_survey
@@ -29,6 +34,38 @@ def test_offsets_recovered_within_quarter_metre(seed, shifts):
     series = align_survey(_tidy(df))[0]
     for year, true_shift in truth.shift_m.items():
         assert series.shift_m[year] == pytest.approx(true_shift, abs=0.25)
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_an_offset_beyond_the_search_is_found_and_named_not_used(seed):
+    # A GPS error of 12 m, beyond the ±10 m searched: the best match inside is poor and
+    # would go unnoticed; the match over the whole line is reported with its offset.
+    df, truth = make_example_survey(seed=seed, shifts_m=(0.0, 0.8, -12.0, 1.7))
+    series = align_survey(_tidy(df))[0]
+    assert set(series.far_match) == {2023}
+    far_m, far_corr = series.far_match[2023]
+    assert far_m == pytest.approx(truth.shift_m[2023], abs=0.25)
+    assert far_corr >= series.correlation[2023] + FAR_MATCH_MARGIN
+    assert abs(series.shift_m[2023]) <= 10.0 + 0.5  # what the search found is kept
+    (note,) = alignment_notes(series)
+    assert note.startswith("alignment of 2023")
+    suggested = float(note.split("--max-shift-m ")[1].split()[0])
+    assert 12.0 < suggested <= 14.0
+    # Searching as far as the note suggests places it, and nothing is left to report.
+    wide = align_survey(_tidy(df), max_shift_m=suggested)[0]
+    assert wide.shift_m[2023] == pytest.approx(truth.shift_m[2023], abs=0.25)
+    assert wide.far_match == {} and alignment_notes(wide) == []
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+@pytest.mark.parametrize("rate", [0.09, 0.5])
+def test_no_far_match_where_the_offsets_are_within_the_search(seed, rate):
+    # Offsets up to 9 m and wear at up to five times the field's rate: no false alarm.
+    df, _ = make_example_survey(
+        seed=seed, shifts_m=(0.0, 9.0, -6.0, 1.7), mean_loss_rate_mm_per_year=rate
+    )
+    series = align_survey(_tidy(df))[0]
+    assert series.far_match == {}
 
 
 def test_offsets_against_another_reference_year():

@@ -222,3 +222,42 @@ def test_bad_options(tmp_path, capsys):
     )
     assert "2021, 2022, 2023, 2024" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+def test_a_campaign_off_by_more_than_the_search_is_named(tmp_path, capsys):
+    """A 12 m GPS error in one campaign, beyond the ±10 m searched, doubles the
+    irregularities (ghosts 12 m from the real ones); the summary says so and names the
+    offset, and rerunning as it suggests gives the irregularities of the plain survey."""
+    plain, truth = make_example_survey(seed=3)
+    moved = plain.copy()
+    moved.loc[moved["year"] == 2023, "position_m"] += 12.0  # its GPS reads 12 m long
+    paths = {}
+    for name, df in (("plain", plain), ("moved", moved)):
+        paths[name] = tmp_path / f"{name}.csv"
+        df.to_csv(paths[name], index=False)
+    assert (
+        main(["analyze", str(paths["plain"]), "--out", str(tmp_path / "p"), "--figures", "0"]) == 0
+    )
+    assert "alignment of" not in capsys.readouterr().err
+    assert (
+        main(["analyze", str(paths["moved"]), "--out", str(tmp_path / "m"), "--figures", "0"]) == 0
+    )
+    err = capsys.readouterr().err
+    (line,) = [w for w in err.splitlines() if "alignment of 2023" in w]
+    sec = json.loads((tmp_path / "m" / "findings.json").read_text())["sections"][0]
+    far = sec["alignment"]["far_match"]["2023"]["shift_m"]
+    assert far == pytest.approx(truth.shift_m[2023] - 12.0, abs=0.25)
+    assert f"--campaign-offset 2023:{far:.2f}" in line
+    suggested = line.split("--max-shift-m ")[1].split()[0]
+    argv = ["analyze", str(paths["moved"]), "--out", str(tmp_path / "w"), "--figures", "0"]
+    assert main([*argv, "--max-shift-m", suggested]) == 0
+    assert "alignment of" not in capsys.readouterr().err
+
+    def positions(folder):
+        sec = json.loads((tmp_path / folder / "findings.json").read_text())["sections"][0]
+        return [round(i["position_m"]) for i in sec["irregularities"]]
+
+    assert len(positions("m")) > len(positions("p"))
+    assert positions("w") == positions("p")
+    assert main([*argv, "--max-shift-m", "0"]) == 2
+    assert "--max-shift-m" in capsys.readouterr().err

@@ -249,6 +249,13 @@ def test_a_survey_worn_by_the_model_itself_is_recovered_exactly(tmp_path):
     # with nothing left to try the diagnosis says so plainly
     assert diagnosis_dict(result)["unexplained"] is True
     assert any("no candidate effect" in line for line in summary_lines(result))
+    assert not any(w.startswith("alignment of") for w in result.warnings)
+    # a campaign the alignment found a far better match for beyond its search is named
+    # among the comparison's warnings (its losses are then wrong)
+    doubtful = dataclasses.replace(series, far_match={2022: (-13.3, 0.86)})
+    result = compare_survey(doubtful, case, ["mechanical"], candidates=())
+    (note,) = [w for w in result.warnings if w.startswith("alignment of 2022")]
+    assert "--campaign-offset 2022:-13.30" in note
 
 
 def test_scores_on_blocks_are_those_of_block_means_and_the_residual_stays_per_bin(tmp_path):

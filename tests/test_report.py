@@ -231,3 +231,29 @@ def test_report_with_the_model_comparison(survey_csv, tmp_path):
     assert "Error ladder: held-out RMSE" in html and "Effects not in the model" in html
     assert "diagnosis.json" not in html
     assert "Model comparison (--preset dutch-1.5kv" in html
+
+
+def test_a_misplaced_campaign_is_cautioned_above_the_actions(survey_csv, tmp_path):
+    # One campaign's positions read 15 m long, beyond the ±10 m the alignment searches:
+    # the action table then holds ghosts, and the report says so before it.
+    moved = pd.read_csv(survey_csv)
+    moved.loc[moved["year"] == 2023, "position_m"] += 15.0
+    path = tmp_path / "moved.csv"
+    moved.to_csv(path, index=False)
+    out = tmp_path / "r"
+    assert (
+        main(["report", str(path), *GEOMETRY, "--figures", "0", "--out", str(out), "--quiet"]) == 0
+    )
+    html = _report_text(out)
+    actions = html[html.index('<section id="actions"') : html.index('<section id="condition"')]
+    caution = actions.index("Caution: alignment of 2023")
+    assert caution < actions.index("Irregularities needing action")
+    assert "--campaign-offset 2023:" in actions
+    plain = tmp_path / "p"
+    assert (
+        main(
+            ["report", str(survey_csv), *GEOMETRY, "--figures", "0", "--out", str(plain), "--quiet"]
+        )
+        == 0
+    )
+    assert "Caution" not in _report_text(plain)

@@ -15,6 +15,7 @@ minimum of the old bins it overlaps, so a thin spot is never diluted by resampli
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
@@ -25,6 +26,10 @@ from cwa.errors import InputError
 
 #: Offsets beyond this are not searched [m] (GPS errors of a few metres).
 DEFAULT_MAX_SHIFT_M = 10.0
+#: A match outside the search must beat the best one inside by this much (normalised
+#: correlation) to be reported: the example surveys' campaigns correlate 0.80–0.84 at
+#: their offsets, and one moved 12 m beyond a ±10 m search only 0.10 inside it.
+FAR_MATCH_MARGIN = 0.2
 #: Running-median window [m] removed before correlating: keeps the local texture,
 #: drops the slow wear trend that differs from year to year.
 DETREND_WINDOW_M = 15.0
@@ -62,6 +67,13 @@ class AlignedSeries:
         Each campaign's own bins as measured: positions moved onto the reference
         coordinates (reported + shift) [m], average and minimum thickness [mm]. Yearly
         statistics use these, since resampling smooths narrow spots.
+    far_match : dict of int to (float, float)
+        Estimated campaigns whose texture matches the reference far better outside the
+        offsets searched (by :data:`FAR_MATCH_MARGIN`): that offset [m] and its
+        correlation. Their ``shift_m`` is then probably wrong (a GPS error beyond the
+        search); they are reported, not moved.
+    max_shift_m : float
+        Largest offset searched [m].
     """
 
     section: str
@@ -77,6 +89,8 @@ class AlignedSeries:
     sampling_interval_m: float
     reported: dict = field(default_factory=dict, repr=False)
     given_years: tuple[int, ...] = ()
+    far_match: dict = field(default_factory=dict)
+    max_shift_m: float = DEFAULT_MAX_SHIFT_M
 
     def thickness(self, kind: str) -> np.ndarray:
         """The (n_years, n_bins) array of ``kind`` ``"avg"`` or ``"min"`` [mm]."""
@@ -200,7 +214,9 @@ def estimate_shift(
     ref = _detrended(reference_mm, sampling_interval_m)
     oth = _detrended(other_mm, sampling_interval_m)
     n = ref.size
-    max_lag = min(int(np.ceil(max_shift_m / sampling_interval_m)), n // 4)
+    max_lag = n // 4
+    if np.isfinite(max_shift_m):
+        max_lag = min(int(np.ceil(max_shift_m / sampling_interval_m)), max_lag)
     # FFT cross-correlation c[L] = sum_i ref[i + L] * oth[i] over the overlap.
     size = 1 << int(np.ceil(np.log2(2 * n)))
     spec = np.fft.rfft(ref, size) * np.conj(np.fft.rfft(oth, size))
@@ -297,8 +313,18 @@ def align_series(
             )
         if y == ref_year and v != 0.0:
             raise InputError(f"the reference year {y} has offset 0 m by definition, not {v} m")
+
+    def _refined_shift(prof, pos, y, search_m):
+        coarse, _ = estimate_shift(ref_profile, prof, dx, search_m)
+        # Refine once on the shifted grid: resampling at the coarse offset removes
+        # most of the sub-bin smearing that biased the first estimate.
+        prof2, _ = resample_to_grid(pos + coarse, profile(y), min_by_year[y], ref_grid, dx)
+        extra, peak = estimate_shift(ref_profile, prof2, dx, 2.0 * dx)
+        return coarse + extra, peak
+
     shift: dict[int, float] = {}
     corr: dict[int, float] = {}
+    far: dict[int, tuple[float, float]] = {}
     for y in years:
         y = int(y)
         if y == ref_year:
@@ -311,12 +337,12 @@ def align_series(
             corr[y] = _correlation_at_zero_lag(ref_profile, prof, dx)
             continue
         prof, _ = resample_to_grid(pos, profile(y), min_by_year[y], ref_grid, dx)
-        shift[y], corr[y] = estimate_shift(ref_profile, prof, dx, max_shift_m)
-        # Refine once on the shifted grid: resampling at the coarse offset removes
-        # most of the sub-bin smearing that biased the first estimate.
-        prof2, _ = resample_to_grid(pos + shift[y], profile(y), min_by_year[y], ref_grid, dx)
-        extra, corr[y] = estimate_shift(ref_profile, prof2, dx, 2.0 * dx)
-        shift[y] += extra
+        shift[y], corr[y] = _refined_shift(prof, pos, y, max_shift_m)
+        # The same over every offset the line allows: a campaign whose GPS is off by
+        # more than the search finds a poor match inside it and gives no other sign.
+        wide, wide_corr = estimate_shift(ref_profile, prof, dx, np.inf)
+        if abs(wide) > max_shift_m and wide_corr >= corr[y] + FAR_MATCH_MARGIN:
+            far[y] = _refined_shift(prof, pos, y, abs(wide) + dx)
 
     lo = min(positions_by_year[int(y)].min() + shift[int(y)] for y in years)
     hi = max(positions_by_year[int(y)].max() + shift[int(y)] for y in years)
@@ -342,6 +368,8 @@ def align_series(
         reference_year=ref_year,
         sampling_interval_m=dx,
         given_years=tuple(sorted(y for y in known if y != ref_year)),
+        far_match={y: (float(a), float(c)) for y, (a, c) in far.items()},
+        max_shift_m=float(max_shift_m),
         reported={
             int(y): (
                 positions_by_year[int(y)] + shift[int(y)],
@@ -351,6 +379,22 @@ def align_series(
             for y in years
         },
     )
+
+
+def alignment_notes(series: AlignedSeries) -> list[str]:
+    """Warnings on the campaign offsets of ``series``, one line each (``alignment of``)."""
+    notes = []
+    for year, (far_m, far_corr) in sorted(series.far_match.items()):
+        notes.append(
+            f"alignment of {year}: its texture matches the {series.reference_year} campaign "
+            f"far better {far_m:+.2f} m away (correlation {far_corr:.2f}) than anywhere "
+            f"within the ±{series.max_shift_m:g} m searched (best {series.correlation[year]:.2f}"
+            f" at {series.shift_m[year]:+.2f} m, which is used): its positions are probably "
+            f"off by more than the search; its losses and irregularities are then wrong. "
+            f"Rerun with --max-shift-m {math.ceil(abs(far_m) + 1.0)} or --campaign-offset "
+            f"{year}:{far_m:.2f}"
+        )
+    return notes
 
 
 def align_survey(

@@ -30,6 +30,31 @@ def add_campaign_offset_argument(p) -> None:
     )
 
 
+MAX_SHIFT_OPTION = "--max-shift-m"
+
+
+def add_max_shift_argument(p) -> None:
+    from cwa.analysis.alignment import DEFAULT_MAX_SHIFT_M
+
+    p.add_argument(
+        MAX_SHIFT_OPTION,
+        type=float,
+        default=DEFAULT_MAX_SHIFT_M,
+        metavar="M",
+        help="largest campaign offset the alignment searches [m] (default "
+        f"{DEFAULT_MAX_SHIFT_M:g}: GPS errors of a few metres); a campaign that matches far "
+        "better beyond it is named in a warning",
+    )
+
+
+def max_shift_from_args(args) -> float:
+    """``--max-shift-m``, checked: a positive finite distance."""
+    value = args.max_shift_m
+    if not (math.isfinite(value) and value > 0):
+        raise InputError(f"{MAX_SHIFT_OPTION}: expected a positive distance [m], got {value:g}")
+    return float(value)
+
+
 def add_offset_uncertainty_argument(p) -> None:
     p.add_argument(
         UNCERTAINTY_OPTION,

@@ -10,7 +10,9 @@ from pathlib import Path
 
 from cwa.commands._offsets import (
     add_campaign_offset_argument,
+    add_max_shift_argument,
     check_campaign_offsets,
+    max_shift_from_args,
     parse_campaign_offsets,
 )
 from cwa.errors import InputError
@@ -75,6 +77,7 @@ def add_arguments(p) -> None:
         help="processes analysing series in parallel (default: up to 2)",
     )
     add_campaign_offset_argument(p)
+    add_max_shift_argument(p)
     p.add_argument("--quiet", action="store_true", help="no summary on the terminal")
 
 
@@ -114,6 +117,7 @@ def analysis_settings_from_args(args):
         dropper_spacing_m=dropper_m,
         reference_year=args.reference_year,
         campaign_offsets_m=parse_campaign_offsets(args.campaign_offset),
+        max_shift_m=max_shift_from_args(args),
     )
 
 
@@ -222,6 +226,11 @@ def _summary(findings, out_dir: Path, seconds: float) -> None:
         f"cwa analyze: {len(findings)} series, campaigns {', '.join(map(str, years))}; "
         f"{n_irr} irregularities, {len(urgent)} need action"
     )
+    # A misplaced campaign makes the losses and irregularities below wrong: say so first.
+    for f in findings:
+        for w in f.warnings:
+            if w.startswith("alignment of"):
+                print(f"  warning: {_where(f)}{w}", file=sys.stderr, flush=True)
     for f in findings[:5]:
         t = f.trends.get("avg") or next(iter(f.trends.values()))
         rate = t.mean_loss.rate_mm_per_year

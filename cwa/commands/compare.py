@@ -31,8 +31,10 @@ from cwa.commands._case import (
 )
 from cwa.commands._offsets import (
     add_campaign_offset_argument,
+    add_max_shift_argument,
     add_offset_uncertainty_argument,
     check_campaign_offsets,
+    max_shift_from_args,
     offset_uncertainty_from_args,
     parse_campaign_offsets,
 )
@@ -114,6 +116,7 @@ def add_arguments(p) -> None:
         help="processes running the simulations in parallel",
     )
     add_campaign_offset_argument(p)
+    add_max_shift_argument(p)
     add_offset_uncertainty_argument(p)
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument(
@@ -146,7 +149,7 @@ def _series(args):
     survey = read_survey(args.survey)
     offsets = parse_campaign_offsets(args.campaign_offset)
     check_campaign_offsets(offsets, set(int(y) for y in survey["year"]), None)
-    aligned = align_survey(survey, known_shift_m=offsets)
+    aligned = align_survey(survey, max_shift_m=max_shift_from_args(args), known_shift_m=offsets)
     chosen = [
         s
         for s in aligned

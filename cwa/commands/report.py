@@ -9,7 +9,11 @@ import sys
 import time
 from pathlib import Path
 
-from cwa.commands._offsets import add_campaign_offset_argument, check_campaign_offsets
+from cwa.commands._offsets import (
+    add_campaign_offset_argument,
+    add_max_shift_argument,
+    check_campaign_offsets,
+)
 from cwa.errors import InputError
 
 HELP = "Write the yearly report (report.html and report.pdf) of a thickness survey."
@@ -49,6 +53,7 @@ def add_arguments(p) -> None:
         "--reference-year", type=int, default=None, help="campaign the others are aligned to"
     )
     add_campaign_offset_argument(p)
+    add_max_shift_argument(p)
     p.add_argument(
         "--figures",
         type=int,

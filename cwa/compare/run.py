@@ -41,7 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cwa.analysis.alignment import AlignedSeries
+from cwa.analysis.alignment import AlignedSeries, alignment_notes
 from cwa.compare.alignment_check import (
     OFFSET_REMEDY,
     checked_floor_notes,
@@ -293,7 +293,8 @@ def compare_survey(
     if series.years.size < 2:
         raise InputError(f"a comparison needs at least two campaigns, got {series.years.size}")
 
-    notes: list[str] = []
+    # A campaign placed at a wrong offset makes every loss it enters wrong.
+    notes: list[str] = alignment_notes(series)
     not_tried: dict[str, str] = {}
     tried = {}
     for name, effect in catalogue.items():

@@ -176,6 +176,12 @@ def _action_section(findings, ranked, horizon_years: float) -> Section:
             "the planning horizon."
         )
     )
+    # A campaign placed at a wrong offset puts ghost irregularities in the table below.
+    for f in series_order(findings):
+        for note in f.warnings:
+            if note.startswith("alignment of"):
+                where = f" ({series_name(f)})" if len(findings) > 1 else ""
+                sec.blocks.append(Paragraph(f"Caution{where}: {note}."))
     rows, data = [], []
     for k, (f, i) in enumerate(ranked, start=1):
         rows.append(
