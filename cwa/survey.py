@@ -73,6 +73,11 @@ COLUMN_ALIASES: dict[str, tuple[str, ...]] = {
 #: than 2 mm, and the largest EN 50149 wire (AC-150) is 14.8 mm thick.
 PLAUSIBLE_THICKNESS_MM = (2.0, 20.0)
 
+#: Bin lengths [m] a survey may have: 0.5 m is usual (REFERENCE.md §5), raw records come
+#: at centimetres, coarse summaries at metres. Outside it, positions are in the wrong
+#: unit (0.0005 "m" bins are 0.5 m bins in kilometres, 500 "m" ones in millimetres).
+PLAUSIBLE_BIN_LENGTH_M = (0.005, 50.0)
+
 KINDS = ("avg", "min")
 THICKNESS_COLUMNS = {"avg": "avg_thickness_mm", "min": "min_thickness_mm"}
 
@@ -217,6 +222,7 @@ def read_survey(path: str | Path) -> pd.DataFrame:
 
     _check_thickness(path, raw, out, inverse, kinds, is_csv)
     _check_duplicates(path, out, is_csv)
+    _check_bin_length(path, out, inverse["position_m"])
 
     out["source_row"] = np.arange(len(out))
     out = out.sort_values(["section", "wire", "year", "position_m"], kind="stable")
@@ -269,6 +275,24 @@ def _check_thickness(path, raw, out, inverse, kinds, is_csv) -> None:
                 f"{path}: {row_label(path, i, is_csv)}: min_thickness_mm {mn[i]:g} is above "
                 f"avg_thickness_mm {avg[i]:g} (the minimum of a bin cannot exceed its average)"
             )
+
+
+def _check_bin_length(path, out, column: str) -> None:
+    low, high = PLAUSIBLE_BIN_LENGTH_M
+    for (section, wire, year), g in out.groupby(["section", "wire", "year"], sort=False):
+        steps = np.diff(np.sort(g["position_m"].to_numpy()))
+        steps = steps[steps > 0]
+        if steps.size == 0:
+            continue
+        step = float(np.median(steps))
+        if low <= step <= high:
+            continue
+        unit = "kilometres" if step < low else "millimetres or centimetres"
+        where = "" if (section, wire) == ("all", "1") else f" (section {section!r}, wire {wire!r})"
+        raise InputError(
+            f"{path}: column {column!r}: the {year} campaign's bins{where} are {step:g} apart: "
+            f"positions look like {unit}; expected metres (bins {low:g} to {high:g} m long)"
+        )
 
 
 def _check_duplicates(path, out, is_csv) -> None:

@@ -136,6 +136,15 @@ BAD = {
         "year,position_m,avg_thickness_mm\n2020,0,11\n2020,0.5,11\n2020,0,11.1\n",
         "line 2 and line 4",
     ),
+    # 0.5 m bins with positions in kilometres and in millimetres
+    "positions in km": (
+        "year,position_m,avg_thickness_mm\n2020,12.3000,11\n2020,12.3005,11\n2020,12.3010,11\n",
+        "2020 campaign's bins are 0.0005 apart: positions look like kilometres",
+    ),
+    "positions in mm": (
+        "year,position_m,avg_thickness_mm\n2020,0,11\n2020,500,11\n2020,1000,11\n",
+        "look like millimetres",
+    ),
     "empty file": ("", "empty"),
     "header only": ("year,position_m,avg_thickness_mm\n", "header only"),
     "empty position": ("year,position_m,avg_thickness_mm\n2020,,11\n", "empty cell"),
