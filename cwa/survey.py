@@ -77,6 +77,9 @@ PLAUSIBLE_THICKNESS_MM = (2.0, 20.0)
 #: at centimetres, coarse summaries at metres. Outside it, positions are in the wrong
 #: unit (0.0005 "m" bins are 0.5 m bins in kilometres, 500 "m" ones in millimetres).
 PLAUSIBLE_BIN_LENGTH_M = (0.005, 50.0)
+#: Campaigns of one series whose bin lengths differ by more than this factor are
+#: refused: resampling treats every campaign's bins as the reference's length.
+MAX_BIN_LENGTH_RATIO = 1.05
 
 KINDS = ("avg", "min")
 THICKNESS_COLUMNS = {"avg": "avg_thickness_mm", "min": "min_thickness_mm"}
@@ -279,20 +282,29 @@ def _check_thickness(path, raw, out, inverse, kinds, is_csv) -> None:
 
 def _check_bin_length(path, out, column: str) -> None:
     low, high = PLAUSIBLE_BIN_LENGTH_M
-    for (section, wire, year), g in out.groupby(["section", "wire", "year"], sort=False):
-        steps = np.diff(np.sort(g["position_m"].to_numpy()))
-        steps = steps[steps > 0]
-        if steps.size == 0:
-            continue
-        step = float(np.median(steps))
-        if low <= step <= high:
-            continue
-        unit = "kilometres" if step < low else "millimetres or centimetres"
+    for (section, wire), series in out.groupby(["section", "wire"], sort=False):
         where = "" if (section, wire) == ("all", "1") else f" (section {section!r}, wire {wire!r})"
-        raise InputError(
-            f"{path}: column {column!r}: the {year} campaign's bins{where} are {step:g} apart: "
-            f"positions look like {unit}; expected metres (bins {low:g} to {high:g} m long)"
-        )
+        lengths = {}
+        for year, g in series.groupby("year", sort=True):
+            steps = np.diff(np.sort(g["position_m"].to_numpy()))
+            steps = steps[steps > 0]
+            if steps.size == 0:
+                continue
+            step = lengths[year] = float(np.median(steps))
+            if not low <= step <= high:
+                unit = "kilometres" if step < low else "millimetres or centimetres"
+                raise InputError(
+                    f"{path}: column {column!r}: the {year} campaign's bins{where} are "
+                    f"{step:g} apart: positions look like {unit}; expected metres (bins "
+                    f"{low:g} to {high:g} m long)"
+                )
+        if lengths and max(lengths.values()) > MAX_BIN_LENGTH_RATIO * min(lengths.values()):
+            listed = ", ".join(f"{y}: {v:g} m" for y, v in lengths.items())
+            raise InputError(
+                f"{path}: column {column!r}: the campaigns{where} have bins of different "
+                f"lengths ({listed}); a bin's minimum depends on its length, so give every "
+                "campaign the same bins"
+            )
 
 
 def _check_duplicates(path, out, is_csv) -> None:

@@ -145,6 +145,13 @@ BAD = {
         "year,position_m,avg_thickness_mm\n2020,0,11\n2020,500,11\n2020,1000,11\n",
         "look like millimetres",
     ),
+    # resampling would take the 1 m bins for 0.5 m ones with gaps between them
+    "bins of different lengths": (
+        "year,position_m,avg_thickness_mm\n"
+        + "".join(f"2020,{0.5 * k},11\n" for k in range(8))
+        + "".join(f"2021,{1.0 * k},11\n" for k in range(4)),
+        "different lengths (2020: 0.5 m, 2021: 1 m)",
+    ),
     "empty file": ("", "empty"),
     "header only": ("year,position_m,avg_thickness_mm\n", "header only"),
     "empty position": ("year,position_m,avg_thickness_mm\n2020,,11\n", "empty cell"),
