@@ -325,6 +325,11 @@ def findings_to_dict(findings: list[SeriesFindings], settings: AnalysisSettings)
                         str(y): {"shift_m": _num(m, 4), "correlation": _num(c, 4)}
                         for y, (m, c) in a.far_match.items()
                     },
+                    # campaigns matching far better as C − position (reversed runs)
+                    "mirror_match": {
+                        str(y): {"c_m": _num(m, 4), "correlation": _num(c, 4)}
+                        for y, (m, c) in a.mirror_match.items()
+                    },
                 },
                 "missing_bins": gaps,
                 "yearly": [

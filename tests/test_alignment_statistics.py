@@ -8,6 +8,7 @@ import pytest
 
 from cwa.analysis.alignment import (
     FAR_MATCH_MARGIN,
+    LOW_CORRELATION,
     align_survey,
     alignment_notes,
     resample_to_grid,
@@ -57,6 +58,44 @@ def test_an_offset_beyond_the_search_is_found_and_named_not_used(seed):
     assert wide.far_match == {} and alignment_notes(wide) == []
 
 
+@pytest.mark.parametrize("seed", [1, 2])
+def test_a_campaign_measured_the_other_way_is_named_with_its_reflection(seed):
+    # The 2023 run counted its distance from the far end: reported = 599.5 − its usual
+    # reported position, so the true position is 599.5 − shift(2023) − reported.
+    df, truth = make_example_survey(seed=seed)
+    back = df["year"] == 2023
+    df.loc[back, "position_m"] = 599.5 - df.loc[back, "position_m"]
+    df = df.sort_values(["year", "position_m"])  # as read_survey gives it
+    series = align_survey(_tidy(df))[0]
+    assert set(series.mirror_match) == {2023} and series.far_match == {}
+    centre_m, corr = series.mirror_match[2023]
+    assert centre_m == pytest.approx(599.5 + truth.shift_m[2023], abs=0.25)
+    assert corr >= series.correlation[2023] + FAR_MATCH_MARGIN
+    (note,) = alignment_notes(series)
+    assert "run the other way" in note and f"{centre_m:.1f} − position_m" in note
+    # Given as the note says, the campaign aligns and nothing is reported.
+    df.loc[back, "position_m"] = round(centre_m, 1) - df.loc[back, "position_m"]
+    fixed = align_survey(_tidy(df.sort_values(["year", "position_m"])))[0]
+    assert fixed.shift_m[2023] == pytest.approx(0.0, abs=0.25)
+    assert alignment_notes(fixed) == []
+
+
+def test_a_campaign_unrelated_to_the_reference_is_doubtful():
+    # 2023 replaced by rounded noise about the same mean: nothing in it matches.
+    df, _ = make_example_survey(seed=1)
+    rng = np.random.default_rng(0)
+    other = df["year"] == 2023
+    noise = np.round(10.9 + rng.normal(0.0, 0.1, other.sum()), 1)
+    df.loc[other, "avg_thickness_mm"] = noise
+    df.loc[other, "min_thickness_mm"] = noise - 0.1
+    series = align_survey(_tidy(df))[0]
+    assert series.correlation[2023] < LOW_CORRELATION
+    (note,) = alignment_notes(series)
+    assert note.startswith("alignment of 2023") and "doubtful" in note
+    # the campaigns of the wire itself correlate far above the limit
+    assert min(series.correlation[y] for y in (2022, 2024)) > 2 * LOW_CORRELATION
+
+
 @pytest.mark.parametrize("seed", [1, 2, 3])
 @pytest.mark.parametrize("rate", [0.09, 0.5])
 def test_no_far_match_where_the_offsets_are_within_the_search(seed, rate):
@@ -65,7 +104,8 @@ def test_no_far_match_where_the_offsets_are_within_the_search(seed, rate):
         seed=seed, shifts_m=(0.0, 9.0, -6.0, 1.7), mean_loss_rate_mm_per_year=rate
     )
     series = align_survey(_tidy(df))[0]
-    assert series.far_match == {}
+    assert series.far_match == {} and series.mirror_match == {}
+    assert alignment_notes(series) == []
 
 
 def test_offsets_against_another_reference_year():

@@ -30,6 +30,10 @@ DEFAULT_MAX_SHIFT_M = 10.0
 #: correlation) to be reported: the example surveys' campaigns correlate 0.80–0.84 at
 #: their offsets, and one moved 12 m beyond a ±10 m search only 0.10 inside it.
 FAR_MATCH_MARGIN = 0.2
+#: Below this correlation at the offset used, a campaign's offset is reported as
+#: doubtful: campaigns of one wire correlate 0.72–0.98 on the trial surveys and
+#: 0.80–0.89 on the example ones; unrelated profiles of 600 m reach about 0.1–0.2.
+LOW_CORRELATION = 0.3
 #: Running-median window [m] removed before correlating: keeps the local texture,
 #: drops the slow wear trend that differs from year to year.
 DETREND_WINDOW_M = 15.0
@@ -72,6 +76,11 @@ class AlignedSeries:
         offsets searched (by :data:`FAR_MATCH_MARGIN`): that offset [m] and its
         correlation. Their ``shift_m`` is then probably wrong (a GPS error beyond the
         search); they are reported, not moved.
+    mirror_match : dict of int to (float, float)
+        Estimated campaigns whose texture matches far better (by
+        :data:`FAR_MATCH_MARGIN`) with their positions reversed: the ``C`` [m] for which
+        ``C − position`` puts them on the reference grid, and its correlation (a run
+        measured the other way, its distance counted from the far end).
     max_shift_m : float
         Largest offset searched [m].
     """
@@ -90,6 +99,7 @@ class AlignedSeries:
     reported: dict = field(default_factory=dict, repr=False)
     given_years: tuple[int, ...] = ()
     far_match: dict = field(default_factory=dict)
+    mirror_match: dict = field(default_factory=dict)
     max_shift_m: float = DEFAULT_MAX_SHIFT_M
 
     def thickness(self, kind: str) -> np.ndarray:
@@ -325,6 +335,7 @@ def align_series(
     shift: dict[int, float] = {}
     corr: dict[int, float] = {}
     far: dict[int, tuple[float, float]] = {}
+    mirror: dict[int, tuple[float, float]] = {}
     for y in years:
         y = int(y)
         if y == ref_year:
@@ -343,6 +354,14 @@ def align_series(
         wide, wide_corr = estimate_shift(ref_profile, prof, dx, np.inf)
         if abs(wide) > max_shift_m and wide_corr >= corr[y] + FAR_MATCH_MARGIN:
             far[y] = _refined_shift(prof, pos, y, abs(wide) + dx)
+        # And with the positions reversed, about the campaign's own centre.
+        centre_sum = float(pos.min() + pos.max())
+        mirrored, _ = resample_to_grid(
+            centre_sum - pos[::-1], profile(y)[::-1], min_by_year[y][::-1], ref_grid, dx
+        )
+        back, back_corr = estimate_shift(ref_profile, mirrored, dx, np.inf)
+        if back_corr >= max(corr[y], far.get(y, (0.0, -1.0))[1]) + FAR_MATCH_MARGIN:
+            mirror[y] = (centre_sum + back, back_corr)
 
     lo = min(positions_by_year[int(y)].min() + shift[int(y)] for y in years)
     hi = max(positions_by_year[int(y)].max() + shift[int(y)] for y in years)
@@ -369,6 +388,7 @@ def align_series(
         sampling_interval_m=dx,
         given_years=tuple(sorted(y for y in known if y != ref_year)),
         far_match={y: (float(a), float(c)) for y, (a, c) in far.items()},
+        mirror_match={y: (float(a), float(c)) for y, (a, c) in mirror.items()},
         max_shift_m=float(max_shift_m),
         reported={
             int(y): (
@@ -384,7 +404,17 @@ def align_series(
 def alignment_notes(series: AlignedSeries) -> list[str]:
     """Warnings on the campaign offsets of ``series``, one line each (``alignment of``)."""
     notes = []
+    for year, (centre_m, back_corr) in sorted(series.mirror_match.items()):
+        notes.append(
+            f"alignment of {year}: its positions seem to run the other way: with "
+            f"{centre_m:.1f} m − position its texture matches the {series.reference_year} "
+            f"campaign with correlation {back_corr:.2f}, against {series.correlation[year]:.2f}"
+            f" at the {series.shift_m[year]:+.2f} m used; its losses and irregularities are "
+            f"then wrong. Give that campaign's positions as {centre_m:.1f} − position_m"
+        )
     for year, (far_m, far_corr) in sorted(series.far_match.items()):
+        if year in series.mirror_match:
+            continue
         notes.append(
             f"alignment of {year}: its texture matches the {series.reference_year} campaign "
             f"far better {far_m:+.2f} m away (correlation {far_corr:.2f}) than anywhere "
@@ -394,6 +424,15 @@ def alignment_notes(series: AlignedSeries) -> list[str]:
             f"Rerun with --max-shift-m {math.ceil(abs(far_m) + 1.0)} or --campaign-offset "
             f"{year}:{far_m:.2f}"
         )
+    named = set(series.far_match) | set(series.mirror_match) | set(series.given_years)
+    for year, peak in sorted(series.correlation.items()):
+        if year not in named and peak < LOW_CORRELATION:
+            notes.append(
+                f"alignment of {year}: its texture correlates only {peak:.2f} with the "
+                f"{series.reference_year} campaign's at the {series.shift_m[year]:+.2f} m "
+                "found, so that offset is doubtful (was the wire replaced, or do the "
+                "positions come from another stretch?)"
+            )
     return notes
 
 
