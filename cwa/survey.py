@@ -224,7 +224,7 @@ def read_survey(path: str | Path) -> pd.DataFrame:
             out[name] = default
 
     _check_thickness(path, raw, out, inverse, kinds, is_csv)
-    _check_duplicates(path, out, is_csv)
+    _check_duplicates(path, raw, out, inverse, is_csv)
     _check_bin_length(path, out, inverse["position_m"])
 
     out["source_row"] = np.arange(len(out))
@@ -307,7 +307,7 @@ def _check_bin_length(path, out, column: str) -> None:
             )
 
 
-def _check_duplicates(path, out, is_csv) -> None:
+def _check_duplicates(path, raw, out, inverse, is_csv) -> None:
     keys = ["section", "wire", "year", "position_m"]
     dup = out.duplicated(subset=keys, keep=False).to_numpy()
     if dup.any():
@@ -315,6 +315,13 @@ def _check_duplicates(path, out, is_csv) -> None:
         first = out.iloc[rows[0]]
         same = rows[(out.iloc[rows][keys] == first[keys]).all(axis=1).to_numpy()]
         where = " and ".join(row_label(path, int(i), is_csv) for i in same[:2])
+        epochs = out.iloc[same[:2]]["epoch_year"].to_numpy()
+        if "date" in inverse and epochs[0] != epochs[1]:
+            dates = raw[inverse["date"]].iloc[same[:2]].astype(str).str.strip().tolist()
+            raise InputError(
+                f"{path}: {where}: two campaigns in {first['year']} ({dates[0]} and "
+                f"{dates[1]}); cwa takes one campaign a year, so keep one of them"
+            )
         raise InputError(
             f"{path}: {where} duplicate year {first['year']} at position "
             f"{first['position_m']:g} m (section {first['section']!r}, wire {first['wire']!r}); "

@@ -152,6 +152,10 @@ BAD = {
         + "".join(f"2021,{1.0 * k},11\n" for k in range(4)),
         "different lengths (2020: 0.5 m, 2021: 1 m)",
     ),
+    "two campaigns in one year": (
+        "date,position_m,avg_thickness_mm\n2022-03-12,0,11\n2022-10-01,0,10.9\n",
+        "line 2 and line 3: two campaigns in 2022 (2022-03-12 and 2022-10-01)",
+    ),
     "empty file": ("", "empty"),
     "header only": ("year,position_m,avg_thickness_mm\n", "header only"),
     "empty position": ("year,position_m,avg_thickness_mm\n2020,,11\n", "empty cell"),
