@@ -8,6 +8,11 @@ distance added to that year's reported positions to bring them onto the referenc
 grid. All years are then resampled onto the reference grid by bin overlap before any
 differencing.
 
+The search covers a few metres of GPS error. A campaign that matches the reference far
+better beyond it, or with its positions reversed, or hardly at all, is not moved but
+named (:func:`alignment_notes`): each of those places it wrongly, and a misplaced
+campaign shows in the results only as ghost irregularities and odd losses.
+
 Resampling by overlap keeps decisions conservative: a new bin's average is the
 overlap-weighted mean of the old bins it covers, and its minimum is the lowest
 minimum of the old bins it overlaps, so a thin spot is never diluted by resampling.
