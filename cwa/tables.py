@@ -53,6 +53,10 @@ def read_table(path: Path, rows: str) -> pd.DataFrame:
         raise InputError(f"{path}: not a Parquet file (no PAR1 magic bytes)")
     if not head.strip():
         raise InputError(f"{path}: file is empty, expected a header and {rows}")
+    if head[:4] == b"PK\x03\x04" and path.suffix.lower() in (".xlsx", ".xlsm", ".ods"):
+        raise InputError(
+            f"{path}: a spreadsheet workbook; save the sheet as CSV (or Parquet) and give that"
+        )
     if b"\x00" in head:
         raise InputError(f"{path}: binary content, expected a CSV or Parquet file")
     try:

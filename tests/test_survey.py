@@ -181,10 +181,15 @@ def test_neither_csv_nor_parquet(tmp_path):
     p.write_bytes(b"\x00\x01\x02 not parquet")
     with pytest.raises(InputError, match="not a Parquet file"):
         read_survey(p)
+    # A workbook (a zip archive) is named as one; other binary files as binary.
     q = tmp_path / "s.xlsx"
     q.write_bytes(b"PK\x03\x04\x00\x00binary")
-    with pytest.raises(InputError, match="binary"):
+    with pytest.raises(InputError, match="s.xlsx: a spreadsheet workbook; save the sheet"):
         read_survey(q)
+    r = tmp_path / "s.csv"
+    r.write_bytes(b"PK\x03\x04\x00\x00binary")
+    with pytest.raises(InputError, match="binary"):
+        read_survey(r)
 
 
 def test_text_that_is_not_a_table(tmp_path):
