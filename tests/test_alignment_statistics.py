@@ -96,6 +96,26 @@ def test_a_campaign_unrelated_to_the_reference_is_doubtful():
     assert min(series.correlation[y] for y in (2022, 2024)) > 2 * LOW_CORRELATION
 
 
+def test_a_flat_reference_campaign_is_named_not_taken_for_an_alignment():
+    # A new wire measured to 0.1 mm is one value everywhere: nothing to correlate, so
+    # no offset is estimated; the note says why and what to do.
+    df, _ = make_example_survey(seed=1)
+    first = df["year"] == 2021
+    df.loc[first, "avg_thickness_mm"] = 12.0
+    df.loc[first, "min_thickness_mm"] = 12.0
+    series = align_survey(_tidy(df))[0]
+    assert series.flat_years == (2021,)
+    assert all(series.shift_m[y] == 0.0 for y in (2022, 2023, 2024))
+    (note,) = alignment_notes(series)
+    assert note.startswith("alignment of 2022, 2023, 2024: not estimated")
+    assert "reference campaign 2021 is flat" in note
+    # aligned on a later campaign, the others are estimated and only the flat one named
+    later = align_survey(_tidy(df), reference_year=2022)[0]
+    assert later.shift_m[2024] == pytest.approx(1.7 - 0.8, abs=0.25)
+    (note,) = alignment_notes(later)
+    assert note.startswith("alignment of 2021: not estimated: the campaign is flat")
+
+
 @pytest.mark.parametrize("seed", [1, 2, 3])
 @pytest.mark.parametrize("rate", [0.09, 0.5])
 def test_no_far_match_where_the_offsets_are_within_the_search(seed, rate):

@@ -250,12 +250,17 @@ def test_a_survey_worn_by_the_model_itself_is_recovered_exactly(tmp_path):
     assert diagnosis_dict(result)["unexplained"] is True
     assert any("no candidate effect" in line for line in summary_lines(result))
     assert not any(w.startswith("alignment of") for w in result.warnings)
+    assert not summary_lines(result)[0].startswith("caution")
     # a campaign the alignment found a far better match for beyond its search is named
     # among the comparison's warnings (its losses are then wrong)
     doubtful = dataclasses.replace(series, far_match={2022: (-13.3, 0.86)})
     result = compare_survey(doubtful, case, ["mechanical"], candidates=())
     (note,) = [w for w in result.warnings if w.startswith("alignment of 2022")]
     assert "--campaign-offset 2022:-13.30" in note
+    # and the summary says first that everything after it rests on that campaign
+    assert result.doubtful_years == (2022,)
+    assert summary_lines(result)[0].startswith("caution: the alignment of campaign 2022")
+    assert diagnosis_dict(result)["doubtful_campaigns"] == [2022]
 
 
 def test_scores_on_blocks_are_those_of_block_means_and_the_residual_stays_per_bin(tmp_path):
@@ -283,7 +288,9 @@ def test_scores_on_blocks_are_those_of_block_means_and_the_residual_stays_per_bi
     assert diagnosis_dict(result)["noise_floor_mm"] == result.floor_pair_mm[-1]
     checked = result.noise_with_alignment_check.block_pair_mm(2)[-1]
     assert diagnosis_dict(result)["noise_floor_with_alignment_check_mm"] == checked
-    assert "1 m blocks" in summary_lines(result)[0]
+    # (the tiny survey's first campaign is a flat new wire: a caution may come first)
+    lines = [line for line in summary_lines(result) if not line.startswith("caution")]
+    assert "1 m blocks" in lines[0]
 
 
 def worn_survey(case, settings: RunSettings, c_true: float, years: int = 3):

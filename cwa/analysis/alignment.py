@@ -86,6 +86,9 @@ class AlignedSeries:
         :data:`FAR_MATCH_MARGIN`) with their positions reversed: the ``C`` [m] for which
         ``C − position`` puts them on the reference grid, and its correlation (a run
         measured the other way, its distance counted from the far end).
+    flat_years : tuple of int
+        Campaigns with no texture to correlate on the grid (a new wire measured to the
+        coach's resolution, say): no offset could be estimated against or for them.
     max_shift_m : float
         Largest offset searched [m].
     """
@@ -105,6 +108,7 @@ class AlignedSeries:
     given_years: tuple[int, ...] = ()
     far_match: dict = field(default_factory=dict)
     mirror_match: dict = field(default_factory=dict)
+    flat_years: tuple[int, ...] = ()
     max_shift_m: float = DEFAULT_MAX_SHIFT_M
 
     def thickness(self, kind: str) -> np.ndarray:
@@ -337,6 +341,10 @@ def align_series(
         extra, peak = estimate_shift(ref_profile, prof2, dx, 2.0 * dx)
         return coarse + extra, peak
 
+    def _flat(prof):
+        return not np.any(_detrended(prof, dx))
+
+    flat = [ref_year] if _flat(ref_profile) else []
     shift: dict[int, float] = {}
     corr: dict[int, float] = {}
     far: dict[int, tuple[float, float]] = {}
@@ -353,6 +361,8 @@ def align_series(
             corr[y] = _correlation_at_zero_lag(ref_profile, prof, dx)
             continue
         prof, _ = resample_to_grid(pos, profile(y), min_by_year[y], ref_grid, dx)
+        if _flat(prof):
+            flat.append(y)
         shift[y], corr[y] = _refined_shift(prof, pos, y, max_shift_m)
         # The same over every offset the line allows: a campaign whose GPS is off by
         # more than the search finds a poor match inside it and gives no other sign.
@@ -394,6 +404,7 @@ def align_series(
         given_years=tuple(sorted(y for y in known if y != ref_year)),
         far_match={y: (float(a), float(c)) for y, (a, c) in far.items()},
         mirror_match={y: (float(a), float(c)) for y, (a, c) in mirror.items()},
+        flat_years=tuple(sorted(flat)),
         max_shift_m=float(max_shift_m),
         reported={
             int(y): (
@@ -404,6 +415,16 @@ def align_series(
             for y in years
         },
     )
+
+
+def doubtful_years(series: AlignedSeries) -> list[int]:
+    """Campaigns :func:`alignment_notes` warns of: probably placed at a wrong offset."""
+    low = {
+        y
+        for y, peak in series.correlation.items()
+        if peak < LOW_CORRELATION and y not in series.given_years
+    }
+    return sorted(set(series.far_match) | set(series.mirror_match) | low)
 
 
 def alignment_notes(series: AlignedSeries) -> list[str]:
@@ -429,9 +450,29 @@ def alignment_notes(series: AlignedSeries) -> list[str]:
             f"Rerun with --max-shift-m {math.ceil(abs(far_m) + 1.0)} or --campaign-offset "
             f"{year}:{far_m:.2f}"
         )
-    named = set(series.far_match) | set(series.mirror_match) | set(series.given_years)
-    for year, peak in sorted(series.correlation.items()):
-        if year not in named and peak < LOW_CORRELATION:
+    named = set(series.far_match) | set(series.mirror_match)
+    doubtful = doubtful_years(series)
+    if series.reference_year in series.flat_years:
+        estimated = [y for y in doubtful if y not in named]
+        if estimated:
+            notes.append(
+                f"alignment of {', '.join(map(str, estimated))}: not estimated: the reference "
+                f"campaign {series.reference_year} is flat (no texture to correlate, as a new "
+                "wire measured to the coach's resolution), so the offsets stay 0 m; give "
+                "--campaign-offset, or align on a later campaign (--reference-year of cwa "
+                "analyze and cwa report)"
+            )
+        named |= set(estimated)
+    for year in doubtful:
+        if year in series.flat_years and year not in named:
+            notes.append(
+                f"alignment of {year}: not estimated: the campaign is flat (no texture to "
+                "correlate), so its offset stays 0 m; give --campaign-offset if it is known"
+            )
+            named.add(year)
+    for year in doubtful:
+        if year not in named:
+            peak = series.correlation[year]
             notes.append(
                 f"alignment of {year}: its texture correlates only {peak:.2f} with the "
                 f"{series.reference_year} campaign's at the {series.shift_m[year]:+.2f} m "

@@ -41,7 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cwa.analysis.alignment import AlignedSeries, alignment_notes
+from cwa.analysis.alignment import AlignedSeries, alignment_notes, doubtful_years
 from cwa.compare.alignment_check import (
     OFFSET_REMEDY,
     checked_floor_notes,
@@ -169,6 +169,10 @@ class Comparison:
         blocks of bins the floor of their means (:meth:`NoiseFloor.block_pair_mm`).
     floor_total_mm : float
         The same over all pairs [mm].
+    doubtful_years : tuple of int
+        Campaigns the alignment probably placed at a wrong offset
+        (:func:`cwa.analysis.alignment.doubtful_years`): the losses they enter are wrong,
+        and so may every score built on them.
     """
 
     position_m: np.ndarray
@@ -196,6 +200,7 @@ class Comparison:
     score_block_bins: int = 1
     floor_pair_mm: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
     floor_total_mm: float = float("nan")
+    doubtful_years: tuple[int, ...] = ()
 
     @property
     def score_block_m(self) -> float:
@@ -579,6 +584,7 @@ def compare_survey(
         warnings=notes,
         searched=searched,
         alignment_check_m=alignment_check,
+        doubtful_years=tuple(doubtful_years(series)),
         noise_with_alignment_check=noise_checked,
         periodicity=periodicity,
         score_block_bins=block,

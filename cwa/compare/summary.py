@@ -246,6 +246,13 @@ def summary_lines(comparison: Comparison) -> list[str]:
     base = comparison.ladder[0]
     floor = comparison.floor_pair_mm[-1]
     lines = []
+    if comparison.doubtful_years:
+        years = ", ".join(map(str, comparison.doubtful_years))
+        lines.append(
+            f"caution: the alignment of campaign {years} is doubtful (see the alignment "
+            "warning): the losses it enters are wrong, and so may be every score, failure "
+            "and candidate below; place it first (--max-shift-m, --campaign-offset)"
+        )
     if comparison.score_block_bins > 1:
         lines.append(
             f"calibrated and scored on the mean loss of {comparison.score_block_m:g} m blocks "
@@ -396,6 +403,7 @@ def diagnosis_dict(comparison: Comparison) -> dict:
         },
         "residual_periodicity": _periodicity_dict(comparison),
         "warnings": list(comparison.warnings),
+        "doubtful_campaigns": [int(y) for y in comparison.doubtful_years],
     }
 
 
