@@ -17,7 +17,9 @@ column                  unit     meaning
 ``min_thickness_mm``    mm       minimum residual thickness in the bin (NaN = gap)
 ======================  =======  ==============================================
 
-sorted by section, wire, year and position. Every problem with the file raises
+sorted by section, wire, year and position. The file is read by :mod:`cwa.tables`
+(CSV separated by commas, semicolons or tabs, decimal commas with the latter two; or
+Parquet). Every problem with the file raises
 :class:`cwa.errors.InputError` with a one-line message naming the file, the column
 or row, and what was expected; the input file is only read.
 """
@@ -165,7 +167,9 @@ def read_survey(path: str | Path) -> pd.DataFrame:
         For a missing file, a file that is neither CSV nor Parquet, an empty or
         header-only file, missing or ambiguous columns, non-numeric cells, thickness
         that is negative, implausible or apparently in metres, a minimum above the
-        average, or duplicated (section, wire, year, position) rows.
+        average, duplicated (section, wire, year, position) rows (two dated campaigns
+        in one year among them), bins spaced as if positions were in kilometres or
+        millimetres, or campaigns of one series with bins of different lengths.
     """
     path = Path(path)
     raw = read_table(path, "one row per bin")
