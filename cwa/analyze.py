@@ -330,6 +330,12 @@ def findings_to_dict(findings: list[SeriesFindings], settings: AnalysisSettings)
                         str(y): {"c_m": _num(m, 4), "correlation": _num(c, 4)}
                         for y, (m, c) in a.mirror_match.items()
                     },
+                    # given offsets the estimate beats clearly (a typo, a sign)
+                    "given_mismatch": {
+                        str(y): {"estimated_shift_m": _num(m, 4), "correlation": _num(c, 4)}
+                        for y, (m, c) in a.given_mismatch.items()
+                    },
+                    "flat_years": [int(y) for y in a.flat_years],
                 },
                 "missing_bins": gaps,
                 "yearly": [

@@ -8,9 +8,11 @@ import pytest
 
 from cwa.analysis.alignment import (
     FAR_MATCH_MARGIN,
+    GIVEN_MISMATCH_MARGIN,
     LOW_CORRELATION,
     align_survey,
     alignment_notes,
+    doubtful_years,
     resample_to_grid,
 )
 from cwa.analysis.statistics import box_statistics, trend, yearly_statistics
@@ -94,6 +96,23 @@ def test_a_campaign_unrelated_to_the_reference_is_doubtful():
     assert note.startswith("alignment of 2023") and "doubtful" in note
     # the campaigns of the wire itself correlate far above the limit
     assert min(series.correlation[y] for y in (2022, 2024)) > 2 * LOW_CORRELATION
+
+
+def test_a_given_offset_with_the_wrong_sign_is_named():
+    df, truth = make_example_survey(seed=2)
+    right = {y: s for y, s in truth.shift_m.items() if y != 2021}
+    series = align_survey(_tidy(df), known_shift_m=right)[0]
+    assert series.given_mismatch == {} and alignment_notes(series) == []
+    wrong = {**right, 2023: -truth.shift_m[2023]}  # 2023:1.3 for 2023:-1.3
+    series = align_survey(_tidy(df), known_shift_m=wrong)[0]
+    assert series.shift_m[2023] == -truth.shift_m[2023]  # used as given
+    assert set(series.given_mismatch) == {2023}
+    estimate_m, estimate_corr = series.given_mismatch[2023]
+    assert estimate_m == pytest.approx(truth.shift_m[2023], abs=0.25)
+    assert estimate_corr >= series.correlation[2023] + GIVEN_MISMATCH_MARGIN
+    (note,) = alignment_notes(series)
+    assert note.startswith("alignment of 2023: the offset given (2023:1.3)")
+    assert doubtful_years(series) == [2023]
 
 
 def test_a_flat_reference_campaign_is_named_not_taken_for_an_alignment():

@@ -35,6 +35,10 @@ DEFAULT_MAX_SHIFT_M = 10.0
 #: correlation) to be reported: the example surveys' campaigns correlate 0.80–0.84 at
 #: their offsets, and one moved 12 m beyond a ±10 m search only 0.10 inside it.
 FAR_MATCH_MARGIN = 0.2
+#: A given offset whose correlation is this much below the estimate's is named (a typo,
+#: a sign): on the fifteen trial surveys the estimate beats the true offsets by at most
+#: 0.145, where heavy one-way wear moves the pattern (docs/noise-floor.md §1).
+GIVEN_MISMATCH_MARGIN = 0.3
 #: Below this correlation at the offset used, a campaign's offset is reported as
 #: doubtful: campaigns of one wire correlate 0.72–0.98 on the trial surveys and
 #: 0.80–0.89 on the example ones; unrelated profiles of 600 m reach about 0.1–0.2.
@@ -86,6 +90,9 @@ class AlignedSeries:
         :data:`FAR_MATCH_MARGIN`) with their positions reversed: the ``C`` [m] for which
         ``C − position`` puts them on the reference grid, and its correlation (a run
         measured the other way, its distance counted from the far end).
+    given_mismatch : dict of int to (float, float)
+        Campaigns of ``given_years`` whose estimated offset correlates better than the
+        given one by :data:`GIVEN_MISMATCH_MARGIN`: the estimate [m] and its correlation.
     flat_years : tuple of int
         Campaigns with no texture to correlate on the grid (a new wire measured to the
         coach's resolution, say): no offset could be estimated against or for them.
@@ -109,6 +116,7 @@ class AlignedSeries:
     far_match: dict = field(default_factory=dict)
     mirror_match: dict = field(default_factory=dict)
     flat_years: tuple[int, ...] = ()
+    given_mismatch: dict = field(default_factory=dict)
     max_shift_m: float = DEFAULT_MAX_SHIFT_M
 
     def thickness(self, kind: str) -> np.ndarray:
@@ -349,6 +357,7 @@ def align_series(
     corr: dict[int, float] = {}
     far: dict[int, tuple[float, float]] = {}
     mirror: dict[int, tuple[float, float]] = {}
+    mismatch: dict[int, tuple[float, float]] = {}
     for y in years:
         y = int(y)
         if y == ref_year:
@@ -359,6 +368,11 @@ def align_series(
             shift[y] = known[y]
             prof, _ = resample_to_grid(pos + shift[y], profile(y), min_by_year[y], ref_grid, dx)
             corr[y] = _correlation_at_zero_lag(ref_profile, prof, dx)
+            # What the estimate would give, to catch a mistyped offset.
+            prof, _ = resample_to_grid(pos, profile(y), min_by_year[y], ref_grid, dx)
+            estimate = _refined_shift(prof, pos, y, max_shift_m)
+            if estimate[1] >= corr[y] + GIVEN_MISMATCH_MARGIN:
+                mismatch[y] = estimate
             continue
         prof, _ = resample_to_grid(pos, profile(y), min_by_year[y], ref_grid, dx)
         if _flat(prof):
@@ -405,6 +419,7 @@ def align_series(
         far_match={y: (float(a), float(c)) for y, (a, c) in far.items()},
         mirror_match={y: (float(a), float(c)) for y, (a, c) in mirror.items()},
         flat_years=tuple(sorted(flat)),
+        given_mismatch={y: (float(a), float(c)) for y, (a, c) in mismatch.items()},
         max_shift_m=float(max_shift_m),
         reported={
             int(y): (
@@ -424,12 +439,20 @@ def doubtful_years(series: AlignedSeries) -> list[int]:
         for y, peak in series.correlation.items()
         if peak < LOW_CORRELATION and y not in series.given_years
     }
-    return sorted(set(series.far_match) | set(series.mirror_match) | low)
+    named = set(series.far_match) | set(series.mirror_match) | set(series.given_mismatch)
+    return sorted(named | low)
 
 
 def alignment_notes(series: AlignedSeries) -> list[str]:
     """Warnings on the campaign offsets of ``series``, one line each (``alignment of``)."""
     notes = []
+    for year, (estimate_m, estimate_corr) in sorted(series.given_mismatch.items()):
+        notes.append(
+            f"alignment of {year}: the offset given ({year}:{series.shift_m[year]:g}) "
+            f"correlates only {series.correlation[year]:.2f} with the "
+            f"{series.reference_year} campaign's texture, where {estimate_m:+.2f} m would "
+            f"correlate {estimate_corr:.2f}: check the value given (a typo, or the sign?)"
+        )
     for year, (centre_m, back_corr) in sorted(series.mirror_match.items()):
         notes.append(
             f"alignment of {year}: its positions seem to run the other way: with "
@@ -450,7 +473,7 @@ def alignment_notes(series: AlignedSeries) -> list[str]:
             f"Rerun with --max-shift-m {math.ceil(abs(far_m) + 1.0)} or --campaign-offset "
             f"{year}:{far_m:.2f}"
         )
-    named = set(series.far_match) | set(series.mirror_match)
+    named = set(series.far_match) | set(series.mirror_match) | set(series.given_mismatch)
     doubtful = doubtful_years(series)
     if series.reference_year in series.flat_years:
         estimated = [y for y in doubtful if y not in named]
