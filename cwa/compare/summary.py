@@ -248,10 +248,12 @@ def summary_lines(comparison: Comparison) -> list[str]:
     lines = []
     if comparison.doubtful_years:
         years = ", ".join(map(str, comparison.doubtful_years))
+        one = len(comparison.doubtful_years) == 1
         lines.append(
-            f"caution: the alignment of campaign {years} is doubtful (see the alignment "
-            "warning): the losses it enters are wrong, and so may be every score, failure "
-            "and candidate below; place it first (--max-shift-m, --campaign-offset)"
+            f"caution: the alignment of campaign{'' if one else 's'} {years} is doubtful "
+            f"(see the alignment warning): the losses {'it enters' if one else 'they enter'}"
+            " are wrong, and so may be every score, failure and candidate below; place "
+            f"{'it' if one else 'them'} first (--max-shift-m, --campaign-offset)"
         )
     if comparison.score_block_bins > 1:
         lines.append(
