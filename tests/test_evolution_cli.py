@@ -148,6 +148,7 @@ def test_outside_fitted_range_warns_but_runs(tiny, tmp_path, capsys):
         ({"--height-irregularity": "medium"}, "neither none, low, high"),
         ({"--speed-kmh": "-10"}, "speed"),
         ({"--speed-count": "2"}, "--speed-count"),
+        ({"--contact-wires": "0"}, "--contact-wires"),
     ],
 )
 def test_bad_input_exits_2_without_output(tiny, tmp_path, capsys, change, needle):

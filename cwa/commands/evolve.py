@@ -150,6 +150,8 @@ def run(args) -> int:
     wires = args.contact_wires
     if wires is None:
         wires = catenary.contact_wires
+    elif wires < 1:
+        raise InputError(f"--contact-wires: must be a whole number >= 1, got {wires}")
     evolution = EvolutionSettings(
         speeds=speeds,
         total_current_a=args.current_a,
