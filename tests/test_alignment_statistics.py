@@ -133,6 +133,9 @@ def test_a_flat_reference_campaign_is_named_not_taken_for_an_alignment():
     assert later.shift_m[2024] == pytest.approx(1.7 - 0.8, abs=0.25)
     (note,) = alignment_notes(later)
     assert note.startswith("alignment of 2021: not estimated: the campaign is flat")
+    # named, but not doubtful: a flat campaign's offset hardly changes its losses
+    assert "hardly matters" in note and doubtful_years(later) == []
+    assert doubtful_years(series) == [2022, 2023, 2024]
 
 
 @pytest.mark.parametrize("seed", [1, 2, 3])

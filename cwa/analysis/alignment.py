@@ -433,11 +433,16 @@ def align_series(
 
 
 def doubtful_years(series: AlignedSeries) -> list[int]:
-    """Campaigns :func:`alignment_notes` warns of: probably placed at a wrong offset."""
+    """Campaigns :func:`alignment_notes` warns of: probably placed at a wrong offset.
+
+    A flat campaign other than the reference is not among them: with no texture, its
+    offset hardly changes the losses it enters (its note says it was not estimated).
+    """
+    unplaced = set(series.flat_years) - {series.reference_year}
     low = {
         y
         for y, peak in series.correlation.items()
-        if peak < LOW_CORRELATION and y not in series.given_years
+        if peak < LOW_CORRELATION and y not in series.given_years and y not in unplaced
     }
     named = set(series.far_match) | set(series.mirror_match) | set(series.given_mismatch)
     return sorted(named | low)
@@ -482,15 +487,15 @@ def alignment_notes(series: AlignedSeries) -> list[str]:
                 f"alignment of {', '.join(map(str, estimated))}: not estimated: the reference "
                 f"campaign {series.reference_year} is flat (no texture to correlate, as a new "
                 "wire measured to the coach's resolution), so the offsets stay 0 m; give "
-                "--campaign-offset, or align on a later campaign (--reference-year of cwa "
-                "analyze and cwa report)"
+                "--campaign-offset, or align on a later campaign (--reference-year)"
             )
         named |= set(estimated)
-    for year in doubtful:
-        if year in series.flat_years and year not in named:
+    for year in series.flat_years:
+        if year != series.reference_year and year not in named and year not in series.given_years:
             notes.append(
                 f"alignment of {year}: not estimated: the campaign is flat (no texture to "
-                "correlate), so its offset stays 0 m; give --campaign-offset if it is known"
+                "correlate), so its offset stays 0 m, which hardly matters to its losses; "
+                "give --campaign-offset if it is known"
             )
             named.add(year)
     for year in doubtful:
