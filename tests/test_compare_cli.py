@@ -184,6 +184,29 @@ def test_two_campaigns_are_fitted_in_sample_with_a_warning(case_files, tmp_path,
     assert any("in-sample" in w for w in again["warnings"])
 
 
+def test_a_later_reference_year_places_the_campaigns_a_flat_new_wire_cannot(
+    case_files, tmp_path, capsys
+):
+    # The tiny survey's first campaign is a new wire, one value everywhere: aligned on
+    # it, no offset is estimated and the later campaigns are doubtful. Aligned on 2021,
+    # 2022 is estimated and nothing is doubtful (the flat 2020 is only named).
+    argv = [*_args(case_files), "--passes-per-day", "100"]
+    first = tmp_path / "first"
+    code, stdout, _ = _run(capsys, [*argv, "--out", str(first)])
+    assert code == 0 and stdout.startswith("caution: the alignment of campaigns 2021, 2022")
+    assert json.loads((first / "diagnosis.json").read_text())["doubtful_campaigns"] == [
+        2021,
+        2022,
+    ]
+    later = tmp_path / "later"
+    code, stdout, err = _run(capsys, [*argv, "--reference-year", "2021", "--out", str(later)])
+    assert code == 0 and not stdout.startswith("caution")
+    assert "alignment of 2020: not estimated: the campaign is flat" in err
+    d = json.loads((later / "diagnosis.json").read_text())
+    assert d["alignment"]["reference_year"] == 2021 and d["doubtful_campaigns"] == []
+    assert d["alignment"]["shift_m"]["2021"] == 0.0
+
+
 BAD_EFFECT_FILES = {
     "broken.py": ("import nonexistent_module_xyz\n", "failed to import"),
     "no_method.py": (
@@ -219,6 +242,12 @@ BAD_EFFECT_FILES = {
         (["--passes-per-day", "100", "--wire-profile", "exact"], "invalid choice: 'exact'"),
         (["--passes-per-day", "100", "--score-block-m", "0.7"], "whole number of the survey's"),
         (["--passes-per-day", "100", "--score-block-m", "nan"], "whole number of the survey's"),
+        (["--passes-per-day", "100", "--reference-year", "2019"], "--reference-year 2019: not in"),
+        (
+            ["--passes-per-day", "100", "--reference-year", "2021", "--campaign-offset"]
+            + ["2021:0.5"],
+            "2021 is the reference campaign",
+        ),
     ],
 )
 def test_bad_input_exits_2_without_output(case_files, tmp_path, capsys, extra, message):

@@ -13,11 +13,18 @@ from cwa.compare.alignment_check import (
     CHECKED_FLOOR_RATIO,
     checked_floor_notes,
     forecast_alignment_check,
+    misplaced_campaigns,
 )
 from cwa.compare.dynamic import dynamic_effects, is_dynamic
 from cwa.compare.effects import builtin_effects
 from cwa.compare.run import MIN_TRAINING_BINS, compare_survey
-from cwa.compare.scores import block_means, loss_scores, yearly_loss_mm, yearly_loss_noise_floor
+from cwa.compare.scores import (
+    block_means,
+    loss_scores,
+    offsets_since_reference,
+    yearly_loss_mm,
+    yearly_loss_noise_floor,
+)
 from cwa.compare.simulations import (
     CompareCase,
     interval_conditions,
@@ -598,6 +605,24 @@ def test_the_chained_forecast_finds_where_a_migrating_pattern_put_each_campaign(
     found = np.cumsum([check[y] for y in years[1:]])
     np.testing.assert_allclose(found, [0.2, 0.4, 0.6], atol=0.02)
 
+    # Aligned on 2021 instead, that campaign is the one on the wire: the others are off
+    # by 0.2 m a year from it, 2020 the other way (measured -0.19, 0.19, 0.41).
+    later = align_series(
+        {y: x for y in years},
+        dict(zip(years, true, strict=True)),
+        dict(zip(years, true, strict=True)),
+        reference_year=2021,
+        sampling_interval_m=dx,
+    )
+    on_grid = [np.interp(later.position_m, x, loss) for loss in losses]  # its own grid
+    check = forecast_alignment_check(later, yearly_loss_mm(later), np.stack(on_grid))
+    since = offsets_since_reference(check, years, 2021)
+    np.testing.assert_allclose([since[y] for y in years], [-0.2, 0.0, 0.2, 0.4], atol=0.02)
+    assert misplaced_campaigns(check, later).keys() == {2020, 2022, 2023}
+    # a flat campaign is not named: where it sits hardly changes its losses
+    flat = dataclasses.replace(later, flat_years=(2020,))
+    assert misplaced_campaigns(check, flat).keys() == {2022, 2023}
+
 
 def test_the_evidence_figure_draws_a_signature_only_where_the_residual_is_measured(comparison):
     from cwa.report.compare_figures import candidate_evidence
@@ -637,7 +662,7 @@ def test_the_summary_says_whether_the_residual_repeats_span_after_span(compariso
     from cwa.compare.periodicity import SpanPeriodicity
 
     floor = comparison.noise.pair_mm[-1]
-    steady = dataclasses.replace(comparison, alignment_check_m={2021: 0.02})
+    steady = dataclasses.replace(comparison, alignment_check_m={2021: 0.02}, misplaced_m={})
 
     def lines_with(span, two=None, alternation=float("nan"), base=steady):
         folded = SpanPeriodicity(span, two, alternation)
@@ -648,7 +673,9 @@ def test_the_summary_says_whether_the_residual_repeats_span_after_span(compariso
     assert "alike in every span" in line and "misplaced" not in line
     # with a campaign the alignment check puts 0.12 m off (0.06 m a year against the
     # one before, as the check holds them), the line says so
-    moved = dataclasses.replace(comparison, alignment_check_m={2021: 0.06, 2022: 0.06})
+    moved = dataclasses.replace(
+        comparison, alignment_check_m={2021: 0.06, 2022: 0.06}, misplaced_m={2022: 0.12}
+    )
     assert any(
         "misplaced" in ln for ln in lines_with(_fold(0.6, 0.1, 1e-40, 2.0 * floor), base=moved)
     )

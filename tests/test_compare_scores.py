@@ -39,22 +39,23 @@ def test_loss_scores_rejects_mismatched_shapes():
         loss_scores(np.zeros(4), np.zeros(5))
 
 
-def _aligned(survey):
+def _aligned(survey, reference_year=None):
     pos, avg, mn = {}, {}, {}
     for year, g in survey.groupby("year"):
         pos[int(year)] = g["position_m"].to_numpy(float)
         avg[int(year)] = g["avg_thickness_mm"].to_numpy(float)
         mn[int(year)] = g["min_thickness_mm"].to_numpy(float)
-    return align_series(pos, avg, mn)
+    return align_series(pos, avg, mn, reference_year=reference_year)
 
 
-def aligned_example(seed, shifts_m=(0.0, 0.8, -1.3, 1.7)):
+def aligned_example(seed, shifts_m=(0.0, 0.8, -1.3, 1.7), reference_year=None):
     """An example survey aligned, and its true average thickness on the aligned grid.
 
-    Also used by the other compare tests.
+    The reference campaign's grid must be the truth's: the first campaign's, or a later
+    one given no offset against it. Also used by the other compare tests.
     """
     survey, truth = make_example_survey(seed=seed, shifts_m=shifts_m)
-    series = _aligned(survey)
+    series = _aligned(survey, reference_year)
     index = np.searchsorted(series.position_m, truth.position_m - 1e-6)
     assert np.allclose(series.position_m[index], truth.position_m)
     true = np.full(series.avg_thickness_mm.shape, np.nan)
@@ -85,6 +86,27 @@ def test_noise_floor_matches_true_measurement_error(seed, shifts):
     assert floor.total_mm == pytest.approx(total_rms, rel=0.2)
     # the white part can never fall below rounding alone, 0.1/sqrt(12) per campaign
     assert np.all(floor.white_mm >= 0.1 / np.sqrt(12.0) - 1e-12)
+
+
+@pytest.mark.parametrize(
+    "seed, shifts, reference_year",
+    [
+        (0, (0.0, 0.8, 0.0, 1.7), 2023),
+        (3, (0.0, 0.0, -1.9, 0.75), 2022),
+        (7, (0.0, -0.6, 1.1, 0.0), 2024),
+    ],
+)
+def test_noise_floor_holds_with_a_later_reference_campaign(seed, shifts, reference_year):
+    # Aligned on a later campaign (cwa compare --reference-year), the first campaign is
+    # resampled and the reference's pairs are not: the floor must follow, within the
+    # issue's 20 % (measured 0.92-1.00 per pair). The later reference is given the
+    # first campaign's grid so that the truth's bins are the grid's.
+    series, true = aligned_example(seed, shifts, reference_year)
+    assert series.reference_year == reference_year
+    floor = yearly_loss_noise_floor(series)
+    errors = yearly_loss_mm(series) - (true[:-1] - true[1:])
+    assert floor.pair_mm == pytest.approx(np.sqrt(np.nanmean(errors**2, axis=1)), rel=0.2)
+    assert floor.total_mm == pytest.approx(np.sqrt(np.nanmean(errors**2)), rel=0.2)
 
 
 @pytest.mark.parametrize(

@@ -116,6 +116,13 @@ def add_arguments(p) -> None:
         help="processes running the simulations in parallel",
     )
     add_campaign_offset_argument(p)
+    p.add_argument(
+        "--reference-year",
+        type=int,
+        default=None,
+        help="campaign the others are aligned to (default: the first); a later one where "
+        "the first is a new, flat wire",
+    )
     add_max_shift_argument(p)
     add_offset_uncertainty_argument(p)
     p.add_argument("--out", type=Path, required=True, help="output folder")
@@ -148,8 +155,17 @@ def _series(args):
 
     survey = read_survey(args.survey)
     offsets = parse_campaign_offsets(args.campaign_offset)
-    check_campaign_offsets(offsets, set(int(y) for y in survey["year"]), None)
-    aligned = align_survey(survey, max_shift_m=max_shift_from_args(args), known_shift_m=offsets)
+    years = set(int(y) for y in survey["year"])
+    if args.reference_year is not None and args.reference_year not in years:
+        listed = ", ".join(str(y) for y in sorted(years))
+        raise InputError(f"--reference-year {args.reference_year}: not in the survey ({listed})")
+    check_campaign_offsets(offsets, years, args.reference_year)
+    aligned = align_survey(
+        survey,
+        reference_year=args.reference_year,
+        max_shift_m=max_shift_from_args(args),
+        known_shift_m=offsets,
+    )
     chosen = [
         s
         for s in aligned

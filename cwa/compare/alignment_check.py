@@ -14,7 +14,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from cwa.analysis.alignment import AlignedSeries, estimate_shift, resample_to_grid
-from cwa.compare.scores import NoiseFloor
+from cwa.compare.scores import NoiseFloor, offsets_since_reference
 
 #: Gap between the alignment and the model's forecast worth a warning [m]: a fifth of
 #: the 0.5 m bin, twice what the correlation alignment achieves on a lightly worn wire.
@@ -30,15 +30,23 @@ OFFSET_REMEDY = (
 )
 
 
-def misplaced_campaigns(alignment_check_m: Mapping[int, float]) -> dict[int, float]:
+def misplaced_campaigns(
+    alignment_check_m: Mapping[int, float], series: AlignedSeries
+) -> dict[int, float]:
     """Campaigns the alignment check puts more than :data:`ALIGNMENT_CHECK_M` off [m].
 
     The check holds each campaign against the one before; a campaign's offset from where
-    the alignment put it is their sum since the reference, by year.
+    the alignment put it is their sum since the series' reference campaign, by year
+    (:func:`cwa.compare.scores.offsets_since_reference`). A flat campaign is left out:
+    with no texture, where it sits hardly changes its losses, and the check cannot
+    place it either.
     """
-    years = sorted(alignment_check_m)
-    total = np.cumsum([alignment_check_m[y] for y in years]).tolist()
-    return {y: g for y, g in zip(years, total, strict=True) if abs(g) > ALIGNMENT_CHECK_M}
+    if not alignment_check_m:
+        return {}
+    years = [int(y) for y in series.years]
+    total = offsets_since_reference(alignment_check_m, years, series.reference_year)
+    skip = {series.reference_year, *series.flat_years}
+    return {y: g for y, g in total.items() if y not in skip and abs(g) > ALIGNMENT_CHECK_M}
 
 
 def checked_floor_notes(noise: NoiseFloor, checked: NoiseFloor) -> list[str]:
@@ -80,15 +88,18 @@ def forecast_alignment_check(
     pattern rather than the wire. The forecast of campaign k+1 is campaign k minus the
     modelled loss of the interval (``modelled_mm``, the fitted base model's prediction in
     the comparison, scaled to the measured mean loss); it carries the pattern's movement
-    as the model sees it. The forecasts
-    are chained from the first campaign (the reference, on the wire by definition):
-    campaign k enters the forecast of k+1 at the place its own forecast put it, since a
-    misplaced campaign k would pass its error on as half-relative, half-absolute (on
-    the null trial of seed 601, :mod:`cwa.trials`, the noise-free loss as forecast finds
-    the campaigns' true offset errors of 0.081, 0.135 and 0.188 m as 0.065, 0.133 and
-    0.203 m chained, and as 0.060, 0.149 and 0.244 m summed from unchained forecasts).
-    The returned offsets are a check on the alignment, not a correction: a model
-    missing an effect forecasts a biased pattern too.
+    as the model sees it. The forecasts are chained from the reference campaign (on the
+    wire by definition), forward in time and, where a later campaign is the reference,
+    backward too (campaign k is then forecast as k+1 plus the loss between them):
+    campaign k enters the forecast of its neighbour at the place its own forecast put
+    it, since a misplaced campaign would pass its error on as half-relative,
+    half-absolute (on the null trial of seed 601, :mod:`cwa.trials`, the noise-free
+    loss as forecast finds the campaigns' true offset errors of 0.081, 0.135 and 0.188 m
+    as 0.065, 0.133 and 0.203 m chained, and as 0.060, 0.149 and 0.244 m summed from
+    unchained forecasts). A link without a usable forecast (fewer than ten bins, or no
+    modelled loss) ends the chain in that direction. The returned offsets are a check
+    on the alignment, not a correction: a model missing an effect forecasts a biased
+    pattern too.
 
     Parameters
     ----------
@@ -103,20 +114,24 @@ def forecast_alignment_check(
     dict of int to float
         Offset [m] of each campaign (the second on) against the one before, both placed
         by the chain: the distance to add to its aligned positions, less the previous
-        campaign's; their sum since the reference is the campaign's own offset.
+        campaign's; their sum since the reference is the campaign's own offset
+        (:func:`cwa.compare.scores.offsets_since_reference`). Years the chain did not
+        reach are left out.
     """
     dx = float(series.sampling_interval_m)
-    out: dict[int, float] = {}
-    placed = series.avg_thickness_mm[0]  # the reference campaign, on the wire
-    previous = 0.0
-    for k, modelled in enumerate(np.asarray(modelled_mm, dtype=float)):
-        ok = np.isfinite(measured_mm[k]) & np.isfinite(modelled)
-        if ok.sum() < 10 or not np.nanmean(modelled[ok]) > 0:
-            break  # the chain needs every link
-        scale = float(np.mean(measured_mm[k][ok]) / np.mean(modelled[ok]))
-        forecast = placed - scale * modelled
-        year = int(series.years[k + 1])
-        position, avg, low = series.reported[year]
+    years = [int(y) for y in series.years]
+    modelled_mm = np.asarray(modelled_mm, dtype=float)
+
+    def interval_loss(k):
+        """The modelled loss of interval k scaled to the measured mean, or None."""
+        ok = np.isfinite(measured_mm[k]) & np.isfinite(modelled_mm[k])
+        if ok.sum() < 10 or not np.nanmean(modelled_mm[k][ok]) > 0:
+            return None
+        return float(np.mean(measured_mm[k][ok]) / np.mean(modelled_mm[k][ok])) * modelled_mm[k]
+
+    def place(k, forecast):
+        """Where campaign k lines up against its forecast: offset [m] and its profile."""
+        position, avg, low = series.reported[years[k]]
         profile, _ = resample_to_grid(position, avg, low, series.position_m, dx)
         gap, _ = estimate_shift(forecast, profile, dx, 4.0 * dx)
         # once more on the moved profile, as the alignment itself refines its offset
@@ -124,6 +139,24 @@ def forecast_alignment_check(
         extra, _ = estimate_shift(forecast, moved, dx, 2.0 * dx)
         gap += extra
         placed, _ = resample_to_grid(position + gap, avg, low, series.position_m, dx)
-        out[year] = float(gap - previous)
-        previous = gap
-    return out
+        return float(gap), placed
+
+    ref = years.index(int(series.reference_year))
+    offset = {years[ref]: 0.0}
+    placed = series.avg_thickness_mm[ref]
+    for k in range(ref, len(modelled_mm)):  # forward: campaign k+1 from k
+        loss = interval_loss(k)
+        if loss is None:
+            break  # the chain needs every link
+        offset[years[k + 1]], placed = place(k + 1, placed - loss)
+    placed = series.avg_thickness_mm[ref]
+    for k in range(ref - 1, -1, -1):  # backward: campaign k from k+1
+        loss = interval_loss(k)
+        if loss is None:
+            break
+        offset[years[k]], placed = place(k, placed + loss)
+    return {
+        years[k]: offset[years[k]] - offset[years[k - 1]]
+        for k in range(1, len(years))
+        if years[k] in offset and years[k - 1] in offset
+    }

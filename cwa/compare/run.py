@@ -153,6 +153,9 @@ class Comparison:
         (:func:`cwa.compare.alignment_check.forecast_alignment_check`); their sum since
         the reference is the campaign's own offset. Empty when campaign offsets were
         given (``series.given_years``): a campaign placed on the wire needs no check.
+    misplaced_m : dict of int to float
+        The campaigns that check puts more than 0.1 m off the wire, with their offsets
+        [m] (:func:`cwa.compare.alignment_check.misplaced_campaigns`).
     noise_with_alignment_check : NoiseFloor or None
         The noise floor with those offsets as further misalignments: an upper estimate
         where the worn pattern moves (the model's forecast may be biased too); ``noise``
@@ -195,6 +198,7 @@ class Comparison:
     warnings: list[str]
     searched: dict[str, dict] = dataclasses.field(default_factory=dict)
     alignment_check_m: dict[int, float] = dataclasses.field(default_factory=dict)
+    misplaced_m: dict[int, float] = dataclasses.field(default_factory=dict)
     noise_with_alignment_check: NoiseFloor | None = None
     periodicity: SpanPeriodicity | None = None
     score_block_bins: int = 1
@@ -493,6 +497,7 @@ def compare_survey(
     # the forecast is the fitted baseline's, so that it runs the baseline's traffic
     # (a line run both ways wears its pattern in place)
     alignment_check: dict[int, float] = {}
+    misplaced: dict[int, float] = {}
     noise_checked = None
     if given:
         # The check looks for an alignment that followed a moving pattern; a campaign
@@ -506,7 +511,8 @@ def compare_survey(
     else:
         alignment_check = forecast_alignment_check(series, measured, ladder[0].result.predicted_mm)
         noise_checked = yearly_loss_noise_floor(series, relative_shift_m=alignment_check)
-        for year, gap in misplaced_campaigns(alignment_check).items():
+        misplaced = misplaced_campaigns(alignment_check, series)
+        for year, gap in misplaced.items():
             notes.append(
                 f"campaign {year}: the base model's forecast of it lines up {gap:+.2f} m from "
                 "where the alignment put it; the wear pattern may have moved along the wire "
@@ -584,6 +590,7 @@ def compare_survey(
         warnings=notes,
         searched=searched,
         alignment_check_m=alignment_check,
+        misplaced_m=misplaced,
         doubtful_years=tuple(doubtful_years(series)),
         noise_with_alignment_check=noise_checked,
         periodicity=periodicity,

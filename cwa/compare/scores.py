@@ -489,6 +489,28 @@ def _temporal_estimates(series: AlignedSeries, profiles: np.ndarray, gains) -> l
     return out
 
 
+def offsets_since_reference(
+    step_m: Mapping[int, float], years, reference_year: int
+) -> dict[int, float]:
+    """Each campaign's offset off the wire from its steps against the one before [m].
+
+    Parameters
+    ----------
+    step_m : mapping of int to float
+        Offset of each campaign against the one before [m], by the later campaign's
+        year (a year missing counts 0).
+    years : sequence of int
+        The campaigns, in time order.
+    reference_year : int
+        The campaign on the wire by definition: its offset is 0 and the others' are
+        their steps summed from it (earlier campaigns with the sign turned).
+    """
+    years = [int(y) for y in years]
+    chained = np.cumsum([0.0] + [float(step_m.get(y, 0.0)) for y in years[1:]])
+    origin = chained[years.index(int(reference_year))]
+    return {y: float(g - origin) for y, g in zip(years, chained, strict=True)}
+
+
 def yearly_loss_noise_floor(
     series: AlignedSeries,
     resolution_mm: float = SURVEY_RESOLUTION_MM,
@@ -515,8 +537,9 @@ def yearly_loss_noise_floor(
     relative_shift_m : mapping of int to float, optional
         A further misalignment of each campaign against the one before [m], by the
         later campaign's year (e.g. :func:`cwa.compare.alignment_check.forecast_alignment_check`);
-        each campaign is then off the wire by their sum since the reference, and the
-        one-sided step error of that offset adds to the alignment part of its pairs.
+        each campaign is then off the wire by their sum since the reference
+        (:func:`offsets_since_reference`), and the one-sided step error of that offset
+        adds to the alignment part of its pairs.
 
     Returns
     -------
@@ -552,9 +575,7 @@ def yearly_loss_noise_floor(
     # misalignments the shift estimate cannot see (the worn pattern moving along the
     # wire): campaign y off the wire by G_y = Σ δ since the reference, δ each campaign's
     # offset against the one before
-    relative = relative_shift_m or {}
-    offsets = np.cumsum([0.0] + [float(relative.get(y, 0.0)) for y in years[1:]])
-    cumulative = dict(zip(years, offsets.tolist(), strict=True))
+    cumulative = offsets_since_reference(relative_shift_m or {}, years, series.reference_year)
     # One white error for the whole survey (one coach, one rounding). Whatever else
     # reaches a second difference only adds to its estimate, so the smallest estimate
     # is the least contaminated. They are taken on the campaigns as resampled and on

@@ -14,7 +14,6 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 
-from cwa.compare.alignment_check import misplaced_campaigns
 from cwa.compare.calibration import LadderRung
 from cwa.compare.periodicity import REPEAT_P_VALUE
 from cwa.compare.residuals import CORRELATION_P_VALUE
@@ -165,7 +164,7 @@ def _periodicity_lines(comparison: Comparison) -> list[str]:
         return []
     floor = comparison.noise.pair_mm[-1]
     span, two = folded.span, folded.two_spans
-    moved = bool(misplaced_campaigns(comparison.alignment_check_m))
+    moved = bool(comparison.misplaced_m)
     # a campaign misplaced along the wire errs by the worn profile's slopes, which
     # repeat with the span: a periodic residual is then no proof of a missing effect
     misplaced = (
