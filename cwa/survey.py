@@ -166,10 +166,11 @@ def read_survey(path: str | Path) -> pd.DataFrame:
     InputError
         For a missing file, a file that is neither CSV nor Parquet, an empty or
         header-only file, missing or ambiguous columns, non-numeric cells, thickness
-        that is negative, implausible or apparently in metres, a minimum above the
-        average, duplicated (section, wire, year, position) rows (two dated campaigns
-        in one year among them), bins spaced as if positions were in kilometres or
-        millimetres, or campaigns of one series with bins of different lengths.
+        that is negative, implausible or apparently in metres, a campaign whose
+        thickness cells are all empty, a minimum above the average, duplicated
+        (section, wire, year, position) rows (two dated campaigns in one year among
+        them), bins spaced as if positions were in kilometres or millimetres, or
+        campaigns of one series with bins of different lengths.
     """
     path = Path(path)
     raw = read_table(path, "one row per bin")
@@ -270,6 +271,24 @@ def _check_thickness(path, raw, out, inverse, kinds, is_csv) -> None:
                 f"{path}: {row_label(path, i, is_csv)}, column {inverse[canon]!r}: "
                 f"{values[i]:g} mm is not a plausible wire thickness "
                 f"(expected {low:g} to {high:g} mm)"
+            )
+    # A campaign of empty rows (a sheet prepared for next year's run, say) would be
+    # listed as surveyed and taken for a flat wire by the alignment.
+    measured = out[[THICKNESS_COLUMNS[k] for k in kinds]].notna().any(axis=1)
+    for (section, wire, year), has in measured.groupby(
+        [out["section"], out["wire"], out["year"]], sort=False
+    ):
+        if not has.any():
+            where = (
+                "" if (section, wire) == ("all", "1") else f" (section {section!r}, wire {wire!r})"
+            )
+            rows = np.flatnonzero(
+                (out["section"] == section) & (out["wire"] == wire) & (out["year"] == year)
+            )
+            raise InputError(
+                f"{path}: the {year} campaign{where} has no thickness values (every cell "
+                f"empty, from {row_label(path, int(rows[0]), is_csv)}); remove its rows or "
+                "fill them"
             )
     if len(kinds) == 2:
         avg = out["avg_thickness_mm"].to_numpy()

@@ -156,6 +156,12 @@ BAD = {
         "date,position_m,avg_thickness_mm\n2022-03-12,0,11\n2022-10-01,0,10.9\n",
         "line 2 and line 3: two campaigns in 2022 (2022-03-12 and 2022-10-01)",
     ),
+    # rows prepared for a campaign not yet run: listed as surveyed, aligned as a flat wire
+    "a campaign of empty cells": (
+        "year,position_m,avg_thickness_mm,min_thickness_mm\n2020,0,11,10.9\n2020,0.5,11,10.8\n"
+        "2021,0,,\n2021,0.5,,\n",
+        "the 2021 campaign has no thickness values (every cell empty, from line 4)",
+    ),
     "empty file": ("", "empty"),
     "header only": ("year,position_m,avg_thickness_mm\n", "header only"),
     "empty position": ("year,position_m,avg_thickness_mm\n2020,,11\n", "empty cell"),
