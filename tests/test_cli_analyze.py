@@ -224,6 +224,24 @@ def test_bad_options(tmp_path, capsys):
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        # a limit at or above the new wire would flag every bin for replacement
+        (["--threshold-mm", "12"], "--threshold-mm: 12 mm is not below the nominal thickness"),
+        (["--span-m", "60", "--dropper-spacing-m", "80"], "80 m is not shorter than the span"),
+        (["--preset", "c440-3kv", "--dropper-spacing-m", "60"], "not shorter than the span"),
+        (["--span-m", "inf"], "--span-m: must be positive"),
+    ],
+)
+def test_implausible_line_options_exit_2(tmp_path, capsys, options, message):
+    out = tmp_path / "o"
+    assert main(["analyze", str(EXAMPLE), *options, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1
+    assert not out.exists()
+
+
 def test_a_campaign_off_by_more_than_the_search_is_named(tmp_path, capsys):
     """A 12 m GPS error in one campaign, beyond the ±10 m searched, doubles the
     irregularities (ghosts 12 m from the real ones); the summary says so and names the

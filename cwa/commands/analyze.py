@@ -87,13 +87,18 @@ def analysis_settings_from_args(args):
     from cwa.wire import wire_type
 
     try:
-        wire_type(args.wire_type)
+        wire = wire_type(args.wire_type)
     except KeyError as exc:
         raise InputError(f"--wire-type: {exc.args[0]}") from None
     for name in ("threshold_mm", "span_m", "dropper_spacing_m"):
         value = getattr(args, name)
-        if value is not None and not value > 0:
+        if value is not None and not (value > 0 and value < float("inf")):
             raise InputError(f"--{name.replace('_', '-')}: must be positive, got {value:g}")
+    if args.threshold_mm is not None and not args.threshold_mm < wire.nominal_diameter_mm:
+        raise InputError(
+            f"--threshold-mm: {args.threshold_mm:g} mm is not below the nominal thickness "
+            f"({wire.nominal_diameter_mm:g} mm of {wire.name}); every bin would need replacing"
+        )
     span_m, dropper_m = args.span_m, args.dropper_spacing_m
     if args.preset is not None:
         import numpy as np
@@ -104,6 +109,10 @@ def analysis_settings_from_args(args):
         spacing = np.diff(catenary.dropper_positions_m)
         span_m = span_m or float(catenary.span_m)
         dropper_m = dropper_m or (float(np.median(spacing)) if spacing.size else None)
+    if span_m is not None and dropper_m is not None and not dropper_m < span_m:
+        raise InputError(
+            f"--dropper-spacing-m: {dropper_m:g} m is not shorter than the span ({span_m:g} m)"
+        )
     if not args.planning_horizon_years >= 0:
         raise InputError("--planning-horizon-years: must be zero or positive")
     if not 1 <= args.max_ar_order <= 1000:
@@ -224,7 +233,7 @@ def _summary(findings, out_dir: Path, seconds: float) -> None:
     years = sorted({int(y) for f in findings for y in f.aligned.years})
     print(
         f"cwa analyze: {len(findings)} series, campaigns {', '.join(map(str, years))}; "
-        f"{n_irr} irregularities, {len(urgent)} need action"
+        f"{n_irr} irregularit{'y' if n_irr == 1 else 'ies'}, {len(urgent)} need action"
     )
     # A misplaced campaign makes the losses and irregularities below wrong: say so first.
     for f in findings:
