@@ -18,8 +18,10 @@ column                  unit     meaning
 ======================  =======  ==============================================
 
 sorted by section, wire, year and position. The file is read by :mod:`cwa.tables`
-(CSV separated by commas, semicolons or tabs, decimal commas with the latter two; or
-Parquet). Every problem with the file raises
+(CSV separated by commas, semicolons or tabs, decimal commas with the latter two;
+Parquet; or an Excel workbook, whose sheets with a position column are read one after
+the other and, without a year or date column, give each row the year they are named
+by). Every problem with the file raises
 :class:`cwa.errors.InputError` with a one-line message naming the file, the column
 or row, and what was expected; the input file is only read.
 """
@@ -34,7 +36,7 @@ import numpy as np
 import pandas as pd
 
 from cwa.errors import InputError
-from cwa.tables import numeric_column, read_table, row_label
+from cwa.tables import numeric_column, read_table, row_label, text_cells
 
 #: Accepted header variants (matched case-insensitively, spaces/dashes as underscores).
 COLUMN_ALIASES: dict[str, tuple[str, ...]] = {
@@ -108,6 +110,19 @@ def _map_columns(path: Path, columns: list[str]) -> dict[str, str]:
     return mapping
 
 
+def _has_position_column(columns: list[str]) -> bool:
+    """Whether a workbook sheet with these headers holds survey rows (not notes)."""
+    return any(_normalise_header(c) in COLUMN_ALIASES["position_m"] for c in columns)
+
+
+def _sheets_are_years(raw: pd.DataFrame) -> bool:
+    """Whether a workbook's rows come from sheets named by calendar years (2021, …)."""
+    names = set(raw.attrs.get("sheet", ()))
+    return bool(names) and all(
+        re.fullmatch(r"\s*\d{4}\s*", str(n)) and 1900 <= int(n) <= 2200 for n in names
+    )
+
+
 def _suggest(path: Path, columns: list[str], wanted: str) -> str:
     aliases = COLUMN_ALIASES[wanted]
     normalised = {_normalise_header(c): c for c in columns}
@@ -122,14 +137,14 @@ def _suggest(path: Path, columns: list[str], wanted: str) -> str:
     return f"{path}: no column {wanted!r}{hint}; found columns: {found}"
 
 
-def _years_from_dates(path: Path, df: pd.DataFrame, raw: str, is_csv: bool):
-    text = df[raw].astype(str).str.strip()
+def _years_from_dates(path: Path, df: pd.DataFrame, raw: str):
+    text = text_cells(df[raw])
     dates = pd.to_datetime(text, format="ISO8601", errors="coerce")
     bad = dates.isna().to_numpy()
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
         raise InputError(
-            f"{path}: {row_label(path, i, is_csv)}, column {raw!r}: {text.iloc[i]!r} is not "
+            f"{path}: {row_label(df, i)}, column {raw!r}: {text.iloc[i]!r} is not "
             "an ISO date (expected YYYY-MM-DD)"
         )
     year = dates.dt.year.to_numpy()
@@ -144,7 +159,7 @@ def _is_leap(y: int) -> bool:
 
 
 def read_survey(path: str | Path) -> pd.DataFrame:
-    """Read and validate a thickness survey (CSV or Parquet, long format).
+    """Read and validate a thickness survey (CSV, Parquet or Excel, long format).
 
     Parameters
     ----------
@@ -173,8 +188,7 @@ def read_survey(path: str | Path) -> pd.DataFrame:
         campaigns of one series with bins of different lengths.
     """
     path = Path(path)
-    raw = read_table(path, "one row per bin")
-    is_csv = raw.attrs["is_csv"]
+    raw = read_table(path, "one row per bin", sheet_filter=_has_position_column)
     columns = [str(c) for c in raw.columns]
     if raw.empty:
         if columns:
@@ -183,8 +197,11 @@ def read_survey(path: str | Path) -> pd.DataFrame:
     mapping = _map_columns(path, columns)
     inverse = {canon: rawname for rawname, canon in mapping.items()}
 
-    if "year" not in inverse and "date" not in inverse:
-        raise InputError(_suggest(path, columns, "year") + " (or an ISO 'date' column)")
+    by_sheet = "year" not in inverse and "date" not in inverse and _sheets_are_years(raw)
+    if "year" not in inverse and "date" not in inverse and not by_sheet:
+        hint = " (or an ISO 'date' column"
+        hint += ", or sheets named by their campaign year)" if "sheet" in raw.attrs else ")"
+        raise InputError(_suggest(path, columns, "year") + hint)
     if "position_m" not in inverse:
         raise InputError(_suggest(path, columns, "position_m"))
     kinds = [k for k in KINDS if THICKNESS_COLUMNS[k] in inverse]
@@ -193,43 +210,47 @@ def read_survey(path: str | Path) -> pd.DataFrame:
         raise InputError(msg + " (expected 'avg_thickness_mm' and/or 'min_thickness_mm')")
 
     out = pd.DataFrame(index=raw.index)
-    if "year" in inverse:
-        year = numeric_column(path, raw, inverse["year"], "year", is_csv, allow_empty=False)
+    if by_sheet:
+        year = np.array([int(str(name).strip()) for name in raw.attrs["sheet"]])
+        out["year"] = year
+        out["epoch_year"] = year.astype(float)
+    elif "year" in inverse:
+        year = numeric_column(path, raw, inverse["year"], "year", allow_empty=False)
         if np.any(year != np.round(year)) or np.any((year < 1900) | (year > 2200)):
             i = int(np.flatnonzero((year != np.round(year)) | (year < 1900) | (year > 2200))[0])
             raise InputError(
-                f"{path}: {row_label(path, i, is_csv)}, column {inverse['year']!r}: "
+                f"{path}: {row_label(raw, i)}, column {inverse['year']!r}: "
                 f"{raw[inverse['year']].iloc[i]!r} is not a calendar year (expected e.g. 2021)"
             )
         out["year"] = year.astype(int)
         out["epoch_year"] = year.astype(float)
     else:
-        out["year"], out["epoch_year"] = _years_from_dates(path, raw, inverse["date"], is_csv)
+        out["year"], out["epoch_year"] = _years_from_dates(path, raw, inverse["date"])
 
     out["position_m"] = numeric_column(
-        path, raw, inverse["position_m"], "position_m [m]", is_csv, allow_empty=False
+        path, raw, inverse["position_m"], "position_m [m]", allow_empty=False
     )
     for kind in KINDS:
         canon = THICKNESS_COLUMNS[kind]
         if canon in inverse:
-            out[canon] = numeric_column(path, raw, inverse[canon], f"{canon} [mm]", is_csv, True)
+            out[canon] = numeric_column(path, raw, inverse[canon], f"{canon} [mm]", True)
         else:
             out[canon] = np.nan
     for name, default in (("section", "all"), ("wire", "1")):
         if name in inverse:
-            text = raw[inverse[name]].astype(str).str.strip()
+            text = text_cells(raw[inverse[name]])
             if (text == "").any():
                 i = int(np.flatnonzero((text == "").to_numpy())[0])
                 raise InputError(
-                    f"{path}: {row_label(path, i, is_csv)}, column {inverse[name]!r}: "
+                    f"{path}: {row_label(raw, i)}, column {inverse[name]!r}: "
                     f"empty cell (every row needs a {name} name when the column exists)"
                 )
             out[name] = text.to_numpy()
         else:
             out[name] = default
 
-    _check_thickness(path, raw, out, inverse, kinds, is_csv)
-    _check_duplicates(path, raw, out, inverse, is_csv)
+    _check_thickness(path, raw, out, inverse, kinds)
+    _check_duplicates(path, raw, out, inverse)
     _check_bin_length(path, out, inverse["position_m"])
 
     out["source_row"] = np.arange(len(out))
@@ -250,7 +271,7 @@ def read_survey(path: str | Path) -> pd.DataFrame:
     return out
 
 
-def _check_thickness(path, raw, out, inverse, kinds, is_csv) -> None:
+def _check_thickness(path, raw, out, inverse, kinds) -> None:
     low, high = PLAUSIBLE_THICKNESS_MM
     for kind in kinds:
         canon = THICKNESS_COLUMNS[kind]
@@ -268,7 +289,7 @@ def _check_thickness(path, raw, out, inverse, kinds, is_csv) -> None:
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
             raise InputError(
-                f"{path}: {row_label(path, i, is_csv)}, column {inverse[canon]!r}: "
+                f"{path}: {row_label(raw, i)}, column {inverse[canon]!r}: "
                 f"{values[i]:g} mm is not a plausible wire thickness "
                 f"(expected {low:g} to {high:g} mm)"
             )
@@ -287,7 +308,7 @@ def _check_thickness(path, raw, out, inverse, kinds, is_csv) -> None:
             )
             raise InputError(
                 f"{path}: the {year} campaign{where} has no thickness values (every cell "
-                f"empty, from {row_label(path, int(rows[0]), is_csv)}); remove its rows or "
+                f"empty, from {row_label(raw, int(rows[0]))}); remove its rows or "
                 "fill them"
             )
     if len(kinds) == 2:
@@ -298,7 +319,7 @@ def _check_thickness(path, raw, out, inverse, kinds, is_csv) -> None:
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
             raise InputError(
-                f"{path}: {row_label(path, i, is_csv)}: min_thickness_mm {mn[i]:g} is above "
+                f"{path}: {row_label(raw, i)}: min_thickness_mm {mn[i]:g} is above "
                 f"avg_thickness_mm {avg[i]:g} (the minimum of a bin cannot exceed its average)"
             )
 
@@ -330,17 +351,17 @@ def _check_bin_length(path, out, column: str) -> None:
             )
 
 
-def _check_duplicates(path, raw, out, inverse, is_csv) -> None:
+def _check_duplicates(path, raw, out, inverse) -> None:
     keys = ["section", "wire", "year", "position_m"]
     dup = out.duplicated(subset=keys, keep=False).to_numpy()
     if dup.any():
         rows = np.flatnonzero(dup)
         first = out.iloc[rows[0]]
         same = rows[(out.iloc[rows][keys] == first[keys]).all(axis=1).to_numpy()]
-        where = " and ".join(row_label(path, int(i), is_csv) for i in same[:2])
+        where = " and ".join(row_label(raw, int(i)) for i in same[:2])
         epochs = out.iloc[same[:2]]["epoch_year"].to_numpy()
         if "date" in inverse and epochs[0] != epochs[1]:
-            dates = raw[inverse["date"]].iloc[same[:2]].astype(str).str.strip().tolist()
+            dates = text_cells(raw[inverse["date"]].iloc[same[:2]]).tolist()
             raise InputError(
                 f"{path}: {where}: two campaigns in {first['year']} ({dates[0]} and "
                 f"{dates[1]}); cwa takes one campaign a year, so keep one of them"

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -187,11 +189,16 @@ def test_neither_csv_nor_parquet(tmp_path):
     p.write_bytes(b"\x00\x01\x02 not parquet")
     with pytest.raises(InputError, match="not a Parquet file"):
         read_survey(p)
-    # A workbook (a zip archive) is named as one; other binary files as binary.
+    # A workbook (a zip archive) that is not one is named as unreadable, an OpenDocument
+    # one as such; other binary files as binary.
     q = tmp_path / "s.xlsx"
     q.write_bytes(b"PK\x03\x04\x00\x00binary")
-    with pytest.raises(InputError, match="s.xlsx: a spreadsheet workbook; save the sheet"):
+    with pytest.raises(InputError, match="s.xlsx: unreadable workbook"):
         read_survey(q)
+    o = tmp_path / "s.ods"
+    o.write_bytes(b"PK\x03\x04\x00\x00binary")
+    with pytest.raises(InputError, match="s.ods: an OpenDocument spreadsheet; save it as .xlsx"):
+        read_survey(o)
     r = tmp_path / "s.csv"
     r.write_bytes(b"PK\x03\x04\x00\x00binary")
     with pytest.raises(InputError, match="binary"):
@@ -209,3 +216,63 @@ def test_text_that_is_not_a_table(tmp_path):
 def test_missing_path(tmp_path):
     with pytest.raises(InputError, match="does not exist"):
         read_survey(tmp_path / "nope.csv")
+
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "data" / "example" / "thickness.csv"
+
+
+def _example_frame():
+    return pd.read_csv(EXAMPLE)
+
+
+def test_an_excel_workbook_reads_as_its_csv(tmp_path):
+    # One data sheet beside a sheet of notes, or one sheet per campaign named by its
+    # year (without a year column): the same survey as the CSV, to the last bit.
+    frame = _example_frame()
+    one, by_year = tmp_path / "one.xlsx", tmp_path / "by_year.xlsx"
+    with pd.ExcelWriter(one) as book:
+        notes = pd.DataFrame({"read me": ["coach runs 2021-2024"]})
+        notes.to_excel(book, sheet_name="notes", index=False)
+        frame.to_excel(book, sheet_name="data", index=False)
+    with pd.ExcelWriter(by_year) as book:
+        legend = pd.DataFrame({"legend": ["thickness in mm"]})
+        legend.to_excel(book, sheet_name="legend", index=False)
+        for year, campaign in frame.groupby("year"):
+            campaign.drop(columns="year").to_excel(book, sheet_name=str(year), index=False)
+    expected = read_survey(EXAMPLE)
+    for path in (one, by_year):
+        pd.testing.assert_frame_equal(read_survey(path), expected)
+
+
+def test_a_bad_workbook_cell_is_named_by_sheet_row_and_column(tmp_path):
+    frame = _example_frame()
+    path = tmp_path / "survey.xlsx"
+    with pd.ExcelWriter(path) as book:
+        for year, campaign in frame.groupby("year"):
+            campaign = campaign.drop(columns="year").astype(object)
+            if year == 2022:
+                campaign.iloc[10, 1] = "#N/A"  # Excel's no-value marker is a gap
+                campaign.iloc[11, 1] = "worn?"  # the 12th data row: row 13 of the sheet
+            campaign.to_excel(book, sheet_name=str(year), index=False)
+    with pytest.raises(InputError) as err:
+        read_survey(path)
+    assert str(err.value) == (
+        f"{path}: sheet '2022', row 13, column 'avg_thickness_mm': 'worn?' is not a number "
+        "(expected avg_thickness_mm [mm] as a number)"
+    )
+
+
+def test_workbook_sheets_of_different_columns_or_names_that_are_not_years(tmp_path):
+    frame = _example_frame()
+    different, named = tmp_path / "different.xlsx", tmp_path / "named.xlsx"
+    with pd.ExcelWriter(different) as book, pd.ExcelWriter(named) as other:
+        for year, campaign in frame.groupby("year"):
+            campaign = campaign.drop(columns="year")
+            campaign.to_excel(other, sheet_name=f"run {year}", index=False)
+            if year == 2023:
+                campaign = campaign.drop(columns="min_thickness_mm")
+            campaign.to_excel(book, sheet_name=str(year), index=False)
+    with pytest.raises(InputError, match="sheets '2021' and '2023' have different columns"):
+        read_survey(different)
+    with pytest.raises(InputError, match="no column 'year'.*or sheets named by their campaign"):
+        read_survey(named)

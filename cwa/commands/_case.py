@@ -138,7 +138,7 @@ built to tens of millimetres, so larger values are a unit or column mistake."""
 
 
 def read_height_irregularity(path: Path | None, catenary=None):
-    """Installation height irregularity from a CSV or Parquet table.
+    """Installation height irregularity from a CSV, Parquet or Excel table.
 
     Columns ``position_m`` (model positions [m], any order) and ``offset_mm`` (height
     of the wire underside [mm], positive = higher). The profile is zero outside its
@@ -155,7 +155,6 @@ def read_height_irregularity(path: Path | None, catenary=None):
 
     path = Path(path)
     table = read_table(path, "one row per position")
-    is_csv = table.attrs["is_csv"]
     headers = {str(c).strip().lower(): c for c in table.columns}
     missing = [c for c in ("position_m", "offset_mm") if c not in headers]
     if missing:
@@ -166,21 +165,21 @@ def read_height_irregularity(path: Path | None, catenary=None):
         )
     if len(table) < 2:
         raise InputError(f"{path}: {len(table)} row(s); a height profile needs at least 2")
-    x = numeric_column(path, table, headers["position_m"], "position_m [m]", is_csv, False)
-    z = numeric_column(path, table, headers["offset_mm"], "offset_mm [mm]", is_csv, False)
+    x = numeric_column(path, table, headers["position_m"], "position_m [m]", False)
+    z = numeric_column(path, table, headers["offset_mm"], "offset_mm [mm]", False)
     order = np.argsort(x, kind="stable")
     same = np.flatnonzero(np.diff(x[order]) == 0)
     if same.size:
         i, j = sorted(order[same[0] : same[0] + 2])
         raise InputError(
-            f"{path}: {row_label(path, i, is_csv)} and {row_label(path, j, is_csv)}: "
+            f"{path}: {row_label(table, i)} and {row_label(table, j)}: "
             f"position {x[i]:g} m twice (expected one offset per position)"
         )
     big = np.abs(z) > HEIGHT_IRREGULARITY_LIMIT_MM
     if big.any():
         i = int(np.flatnonzero(big)[0])
         raise InputError(
-            f"{path}: {row_label(path, i, is_csv)}, column {headers['offset_mm']!r}: "
+            f"{path}: {row_label(table, i)}, column {headers['offset_mm']!r}: "
             f"{z[i]:g} mm is not a plausible height irregularity (expected millimetres, "
             f"within ±{HEIGHT_IRREGULARITY_LIMIT_MM:g} mm)"
         )
@@ -203,8 +202,8 @@ def add_height_irregularity_arguments(p) -> None:
         "--height-irregularity",
         default="none",
         help="installation height irregularity of the line: none, low, high, an RMS in mm "
-        "(the profile of cwa.wear.irregularity) or a CSV file with position_m (model "
-        "positions) and offset_mm",
+        "(the profile of cwa.wear.irregularity) or a table (CSV, Parquet, .xlsx) with "
+        "position_m (model positions) and offset_mm",
     )
     p.add_argument(
         "--irregularity-seed", type=int, default=0, help="seed of the low/high/RMS profile"

@@ -24,7 +24,9 @@ DEFAULT_MAX_FIGURE_SERIES = 10
 
 
 def add_arguments(p) -> None:
-    p.add_argument("survey", type=Path, help="survey file (CSV or Parquet, long format)")
+    p.add_argument(
+        "survey", type=Path, help="survey file (CSV, Parquet or Excel .xlsx, long format)"
+    )
     p.add_argument(
         "--out", type=Path, default=None, help="output folder (default reports/<survey stem>/)"
     )

@@ -45,7 +45,9 @@ HELP = "Compare the wear model with a survey: error, failures, missing effects, 
 
 
 def add_arguments(p) -> None:
-    p.add_argument("survey", type=Path, help="survey file (CSV or Parquet, long format)")
+    p.add_argument(
+        "survey", type=Path, help="survey file (CSV, Parquet or Excel .xlsx, long format)"
+    )
     add_case_arguments(p, "named case, e.g. dutch-1.5kv")
     p.add_argument("--speed-kmh", type=float, default=None, help="nominal speed v [km/h]")
     p.add_argument(

@@ -23,7 +23,9 @@ def add_arguments(p) -> None:
     from cwa.commands._case import add_height_irregularity_arguments
     from cwa.report.content import DEFAULT_MAX_FIGURE_SERIES
 
-    p.add_argument("survey", type=Path, help="survey file (CSV or Parquet, long format)")
+    p.add_argument(
+        "survey", type=Path, help="survey file (CSV, Parquet or Excel .xlsx, long format)"
+    )
     p.add_argument(
         "--year",
         type=int,
