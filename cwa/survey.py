@@ -89,18 +89,57 @@ KINDS = ("avg", "min")
 THICKNESS_COLUMNS = {"avg": "avg_thickness_mm", "min": "min_thickness_mm"}
 
 
+#: The unit a column is read in, where a header may state one in brackets
+#: ("Position (m)", "Avg thickness [mm]"), with the spellings read as it.
+COLUMN_UNITS: dict[str, tuple[str, ...]] = {
+    "position_m": ("m", "metre", "metres", "meter", "meters"),
+    "avg_thickness_mm": ("mm", "millimetre", "millimetres", "millimeter", "millimeters"),
+    "min_thickness_mm": ("mm", "millimetre", "millimetres", "millimeter", "millimeters"),
+}
+_BRACKETED = re.compile(r"^(.*?)\s*[(\[]([^()\[\]]*)[)\]]\s*$")
+
+
 def _normalise_header(name: str) -> str:
-    return re.sub(r"[\s\-]+", "_", str(name).strip().lower())
+    # "Min. thickness" and "min-thickness" are "min_thickness"
+    return re.sub(r"[\s\-.]+", "_", str(name).strip().lower()).strip("_")
+
+
+def _canonical(raw: str) -> tuple[str | None, str | None]:
+    """The canonical column a header names, and the unit it states in brackets.
+
+    "Position (m)" is ``position_m`` like "position_m" and "Position"; "Chainage (km)"
+    is ``position_m`` stated in km (refused by :func:`_map_columns`). A bracket after
+    a column without a unit ("Year (campaign)") is a remark and passed over.
+    """
+    lookup = {alias: canon for canon, aliases in COLUMN_ALIASES.items() for alias in aliases}
+    match = _BRACKETED.match(str(raw).strip())
+    if match is None:
+        return lookup.get(_normalise_header(raw)), None
+    base = _normalise_header(match.group(1))
+    unit = match.group(2).strip().lower()
+    # "chainage (m)" is the alias "chainage_m"; "position (m)" the alias "position"
+    canon = lookup.get(f"{base}_{_normalise_header(unit)}") or lookup.get(base)
+    if canon is None:
+        # "chainage (km)": an alias less its unit, stated in another unit
+        for name, units in COLUMN_UNITS.items():
+            stems = {a.removesuffix(f"_{units[0]}") for a in COLUMN_ALIASES[name]}
+            if base in stems:
+                canon = name
+    return canon, (unit if canon in COLUMN_UNITS else None)
 
 
 def _map_columns(path: Path, columns: list[str]) -> dict[str, str]:
     """Map raw headers to canonical names; unknown headers are ignored."""
-    lookup = {alias: canon for canon, aliases in COLUMN_ALIASES.items() for alias in aliases}
     mapping: dict[str, str] = {}
     for raw in columns:
-        canon = lookup.get(_normalise_header(raw))
+        canon, unit = _canonical(raw)
         if canon is None:
             continue
+        if unit is not None and unit not in COLUMN_UNITS[canon]:
+            raise InputError(
+                f"{path}: column {raw!r} is in {unit!r}; {canon} is read in "
+                f"{COLUMN_UNITS[canon][0]} (convert the column, or correct its header)"
+            )
         if canon in mapping.values():
             other = next(r for r, c in mapping.items() if c == canon)
             raise InputError(
@@ -112,7 +151,7 @@ def _map_columns(path: Path, columns: list[str]) -> dict[str, str]:
 
 def _has_position_column(columns: list[str]) -> bool:
     """Whether a workbook sheet with these headers holds survey rows (not notes)."""
-    return any(_normalise_header(c) in COLUMN_ALIASES["position_m"] for c in columns)
+    return any(_canonical(c)[0] == "position_m" for c in columns)
 
 
 def _sheets_are_years(raw: pd.DataFrame) -> bool:

@@ -55,6 +55,29 @@ def test_header_variants_case_insensitive(tmp_path):
     assert df["min_thickness_mm"].tolist() == [11.2, 11.4]
 
 
+def test_units_in_header_brackets_are_read_and_a_wrong_unit_is_refused(tmp_path):
+    # Spreadsheets often state the unit in the header; the stated unit is checked
+    # against the one cwa reads the column in, never converted silently.
+    text = (
+        "Year (campaign),Chainage [m],Avg. thickness (mm),Min thickness [millimetres]\n"
+        "2020,0,11.5,11.2\n2020,0.5,11.4,11.4\n"
+    )
+    df = read_survey(write(tmp_path, text))
+    assert df["position_m"].tolist() == [0.0, 0.5]
+    assert df["min_thickness_mm"].tolist() == [11.2, 11.4]
+    for header, unit in (("Chainage (km)", "km"), ("Position [cm]", "cm")):
+        p = write(tmp_path, text.replace("Chainage [m]", header), "units.csv")
+        with pytest.raises(InputError) as err:
+            read_survey(p)
+        assert str(err.value) == (
+            f"{p}: column {header!r} is in {unit!r}; position_m is read in m "
+            "(convert the column, or correct its header)"
+        )
+    p = write(tmp_path, text.replace("(mm)", "(in)"), "inches.csv")
+    with pytest.raises(InputError, match=r"'Avg. thickness \(in\)' is in 'in'; avg_thickness_mm"):
+        read_survey(p)
+
+
 @pytest.mark.parametrize("sep", [";", "\t"])
 def test_semicolon_or_tab_files_with_decimal_commas_read_as_the_comma_file(tmp_path, sep):
     # A spreadsheet in a locale with a decimal comma exports "11,5" between semicolons.
