@@ -31,8 +31,8 @@ def add_arguments(p) -> None:
         "--height-irregularity",
         type=Path,
         default=None,
-        help="CSV with position_m and offset_mm: installation height irregularity "
-        "(model positions; positive = wire underside higher)",
+        help="table (CSV, Parquet, .xlsx) with position_m and offset_mm: installation "
+        "height irregularity (model positions; positive = wire underside higher)",
     )
     p.add_argument("--out", type=Path, default=None, help="forces file, .csv or .parquet")
     p.add_argument("--json", action="store_true", help="print the results as JSON on stdout")
