@@ -257,3 +257,24 @@ def test_a_misplaced_campaign_is_cautioned_above_the_actions(survey_csv, tmp_pat
         == 0
     )
     assert "Caution" not in _report_text(plain)
+
+
+def test_spectrum_peak_labels_of_neighbouring_structures_take_separate_rows():
+    # On a 60 m span the span (0.017 /m) and half-span (0.034 /m) peaks are 3 % of the
+    # 0-0.5 /m axis apart, so their labels must not share a row; the dropper's
+    # (0.18 /m) is far enough from both to go back to the first row.
+    from types import SimpleNamespace
+
+    from cwa.report.figures import _LABEL_MIN_GAP, PSD_MAX_FREQUENCY_PER_M, _label_rows
+
+    peaks = [
+        SimpleNamespace(frequency_per_m=1 / w, structure=s)
+        for w, s in ((5.5, "dropper"), (60.0, "span"), (30.0, "half_span"), (120.0, "two_spans"))
+    ]
+    rows = {p.structure: row for p, row in _label_rows(peaks, PSD_MAX_FREQUENCY_PER_M)}
+    assert rows == {"two_spans": 0, "span": 1, "half_span": 2, "dropper": 0}
+    # and within a row, no two labels closer than the gap
+    placed = _label_rows(peaks, PSD_MAX_FREQUENCY_PER_M)
+    for r in set(rows.values()):
+        xs = sorted(p.frequency_per_m / PSD_MAX_FREQUENCY_PER_M for p, row in placed if row == r)
+        assert all(b - a >= _LABEL_MIN_GAP for a, b in zip(xs, xs[1:], strict=False))

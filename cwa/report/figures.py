@@ -150,11 +150,67 @@ def naic_curves(f: SeriesFindings) -> plt.Figure:
     return fig
 
 
+#: Upper end of the spectra's frequency axis [1/m], half the Nyquist frequency of 0.5 m
+#: bins: the span, the dropper spacing and its first harmonics lie below it.
+PSD_MAX_FREQUENCY_PER_M = 0.5
+#: Rows of peak labels at the top of a spectrum, as a share of the axes' height each.
+_LABEL_ROW_HEIGHT = 0.13
+#: Labels closer than this share of the axes' width go on different rows.
+_LABEL_MIN_GAP = 0.14
+
+
+def _label_rows(peaks, max_frequency_per_m: float) -> list[tuple[object, int]]:
+    """Each peak with the row of its label, peaks by frequency.
+
+    Peaks of neighbouring structures (span and half span lie 0.017 /m apart on a 60 m
+    span) would print their labels over each other, so a label that comes too close
+    to the one before it in a row takes the next row.
+    """
+    row_ends: list[float] = []
+    placed = []
+    for p in sorted(peaks, key=lambda p: p.frequency_per_m):
+        x = p.frequency_per_m / max_frequency_per_m
+        row = next((r for r, end in enumerate(row_ends) if x - end >= _LABEL_MIN_GAP), None)
+        if row is None:
+            row = len(row_ends)
+            row_ends.append(x)
+        row_ends[row] = x
+        placed.append((p, row))
+    return placed
+
+
+def _raise_for_labels(ax, rows: int) -> None:
+    """Raise a log y axis so that the curves stay below ``rows`` rows of labels."""
+    if rows == 0:
+        return
+    lo, hi = ax.get_ylim()
+    share = max(0.45, 1.0 - _LABEL_ROW_HEIGHT * rows - 0.08)
+    ax.set_ylim(lo, lo * (hi / lo) ** (1.0 / share))
+
+
+def _label_peaks(ax, placed, max_frequency_per_m: float) -> None:
+    """Name each peak's structure in its row along the top of ``ax``, a thin line to it."""
+    for p, row in placed:
+        # kept clear of the left edge, where a centred label would be cut
+        text_x = max(p.frequency_per_m, 0.06 * max_frequency_per_m)
+        ax.annotate(
+            f"{p.structure.replace('_', ' ')}\n{p.wavelength_m:.1f} m",
+            (p.frequency_per_m, p.psd_mm2_m),
+            xytext=(text_x, 0.97 - _LABEL_ROW_HEIGHT * row),
+            textcoords=("data", "axes fraction"),
+            fontsize=6,
+            ha="center",
+            va="top",
+            arrowprops={"arrowstyle": "-", "lw": 0.4, "color": "0.5", "shrinkB": 1},
+        )
+
+
 def spectra(f: SeriesFindings) -> plt.Figure:
     """AR PSDs per campaign with labelled peaks, Welch of the latest campaign dashed."""
     fig, axes = plt.subplots(
         1, len(f.kinds), figsize=(A4_WIDTH_IN, 3.2), sharey=True, squeeze=False
     )
+    labels = []
     for ax, kind in zip(axes[0], f.kinds, strict=True):
         items = [x for x in f.spectra if x.kind == kind]
         for k, s in enumerate(items):
@@ -175,22 +231,19 @@ def spectra(f: SeriesFindings) -> plt.Figure:
                 color="0.4",
                 label=f"{last.year} Welch",
             )
-            for p in last.peaks:
-                if p.structure:
-                    ax.annotate(
-                        f"{p.structure}\n{p.wavelength_m:.1f} m",
-                        (p.frequency_per_m, p.psd_mm2_m),
-                        fontsize=6,
-                        xytext=(0, 8),
-                        textcoords="offset points",
-                        ha="center",
-                    )
-        ax.set_xlim(0.0, 0.5)
+            peaks = [p for p in last.peaks if p.structure]
+            labels.append((ax, _label_rows(peaks, PSD_MAX_FREQUENCY_PER_M)))
+        ax.set_xlim(0.0, PSD_MAX_FREQUENCY_PER_M)
         ax.minorticks_off()
         ax.set_title(KIND_LABEL[kind], fontsize=9)
         ax.set_xlabel("spatial frequency [1/m]", fontsize=8)
         ax.legend(fontsize=6)
         ax.tick_params(labelsize=7)
+    # once all curves are drawn: the axes share y, raised once for the most rows
+    rows = [1 + row for _, placed in labels for _, row in placed]
+    _raise_for_labels(axes[0, 0], max(rows, default=0))
+    for ax, placed in labels:
+        _label_peaks(ax, placed, PSD_MAX_FREQUENCY_PER_M)
     axes[0, 0].set_ylabel("PSD [mm²·m]", fontsize=8)
     fig.suptitle(series_title(f, "power spectral density"), fontsize=9)
     _layout(fig)
