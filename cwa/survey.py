@@ -108,8 +108,9 @@ def _canonical(raw: str) -> tuple[str | None, str | None]:
     """The canonical column a header names, and the unit it states in brackets.
 
     "Position (m)" is ``position_m`` like "position_m" and "Position"; "Chainage (km)"
-    is ``position_m`` stated in km (refused by :func:`_map_columns`). A bracket after
-    a column without a unit ("Year (campaign)") is a remark and passed over.
+    is ``position_m`` stated in km (refused by :func:`_map_columns`). A bracket that
+    is not one word ("Position (from mast 1)"), or after a column without a unit
+    ("Year (campaign)"), is a remark and passed over.
     """
     lookup = {alias: canon for canon, aliases in COLUMN_ALIASES.items() for alias in aliases}
     match = _BRACKETED.match(str(raw).strip())
@@ -118,13 +119,16 @@ def _canonical(raw: str) -> tuple[str | None, str | None]:
     base = _normalise_header(match.group(1))
     unit = match.group(2).strip().lower()
     # "chainage (m)" is the alias "chainage_m"; "position (m)" the alias "position"
-    canon = lookup.get(f"{base}_{_normalise_header(unit)}") or lookup.get(base)
+    canon = lookup.get(f"{base}_{unit}") or lookup.get(base)
     if canon is None:
         # "chainage (km)": an alias less its unit, stated in another unit
         for name, units in COLUMN_UNITS.items():
             stems = {a.removesuffix(f"_{units[0]}") for a in COLUMN_ALIASES[name]}
             if base in stems:
                 canon = name
+    if not re.fullmatch(r"[a-zµ]+", unit):
+        # "Chainage (from mast 1)": a remark, not a unit
+        return canon, None
     return canon, (unit if canon in COLUMN_UNITS else None)
 
 

@@ -73,6 +73,9 @@ def test_units_in_header_brackets_are_read_and_a_wrong_unit_is_refused(tmp_path)
             f"{p}: column {header!r} is in {unit!r}; position_m is read in m "
             "(convert the column, or correct its header)"
         )
+    # a bracket that is not a unit is a remark
+    p = write(tmp_path, text.replace("Chainage [m]", "Chainage (from mast 1)"), "remark.csv")
+    assert read_survey(p)["position_m"].tolist() == [0.0, 0.5]
     p = write(tmp_path, text.replace("(mm)", "(in)"), "inches.csv")
     with pytest.raises(InputError, match=r"'Avg. thickness \(in\)' is in 'in'; avg_thickness_mm"):
         read_survey(p)
