@@ -21,7 +21,8 @@ sorted by section, wire, year and position. The file is read by :mod:`cwa.tables
 (CSV separated by commas, semicolons or tabs, decimal commas with the latter two;
 Parquet; or an Excel workbook, whose sheets with a position column are read one after
 the other and, without a year or date column, give each row the year they are named
-by). Every problem with the file raises
+by). :func:`read_surveys` reads several files as one survey (one file per campaign,
+named by its year, say). Every problem with the file raises
 :class:`cwa.errors.InputError` with a one-line message naming the file, the column
 or row, and what was expected; the input file is only read.
 """
@@ -166,6 +167,16 @@ def _sheets_are_years(raw: pd.DataFrame) -> bool:
     )
 
 
+#: Four digits not part of a longer number: a campaign year in a file name.
+_YEAR_IN_NAME = re.compile(r"(?<!\d)(\d{4})(?!\d)")
+
+
+def _year_in_name(path: Path) -> int | None:
+    """The campaign year a file is named by ("thickness_2021.csv"), if it names one."""
+    years = {int(m) for m in _YEAR_IN_NAME.findall(path.stem) if 1900 <= int(m) <= 2200}
+    return years.pop() if len(years) == 1 else None
+
+
 def _suggest(path: Path, columns: list[str], wanted: str) -> str:
     aliases = COLUMN_ALIASES[wanted]
     normalised = {_normalise_header(c): c for c in columns}
@@ -207,7 +218,8 @@ def read_survey(path: str | Path) -> pd.DataFrame:
     Parameters
     ----------
     path : str or Path
-        File with one row per (year, position): ``year`` (or an ISO ``date``),
+        File with one row per (year, position): ``year`` (or an ISO ``date``, or
+        sheets named by year, or for one campaign a file named by it: thickness_2021.csv),
         ``position_m`` [m], and ``avg_thickness_mm`` and/or ``min_thickness_mm`` [mm];
         optional ``section`` and ``wire``. Header variants: :data:`COLUMN_ALIASES`.
         Empty thickness cells are gaps; unsorted rows are sorted.
@@ -240,10 +252,15 @@ def read_survey(path: str | Path) -> pd.DataFrame:
     mapping = _map_columns(path, columns)
     inverse = {canon: rawname for rawname, canon in mapping.items()}
 
-    by_sheet = "year" not in inverse and "date" not in inverse and _sheets_are_years(raw)
-    if "year" not in inverse and "date" not in inverse and not by_sheet:
+    undated = "year" not in inverse and "date" not in inverse
+    by_sheet = undated and _sheets_are_years(raw)
+    # one campaign's file, named by its year (thickness_2021.csv)
+    name_year = _year_in_name(path) if undated and not by_sheet else None
+    if undated and not by_sheet and name_year is None:
         hint = " (or an ISO 'date' column"
-        hint += ", or sheets named by their campaign year)" if "sheet" in raw.attrs else ")"
+        if "sheet" in raw.attrs:
+            hint += ", or sheets named by their campaign year"
+        hint += ", or one campaign a file named by its year, as thickness_2021.csv)"
         raise InputError(_suggest(path, columns, "year") + hint)
     if "position_m" not in inverse:
         raise InputError(_suggest(path, columns, "position_m"))
@@ -257,6 +274,9 @@ def read_survey(path: str | Path) -> pd.DataFrame:
         year = np.array([int(str(name).strip()) for name in raw.attrs["sheet"]])
         out["year"] = year
         out["epoch_year"] = year.astype(float)
+    elif name_year is not None:
+        out["year"] = name_year
+        out["epoch_year"] = float(name_year)
     elif "year" in inverse:
         year = numeric_column(path, raw, inverse["year"], "year", allow_empty=False)
         if np.any(year != np.round(year)) or np.any((year < 1900) | (year > 2200)):
@@ -312,6 +332,102 @@ def read_survey(path: str | Path) -> pd.DataFrame:
     ]
     out.attrs.update(source=str(path), kinds=kinds, column_map=mapping)
     return out
+
+
+def read_surveys(paths) -> pd.DataFrame:
+    """Several survey files read as one survey (one file per campaign, say).
+
+    Parameters
+    ----------
+    paths : sequence of str or Path
+        Files :func:`read_survey` reads, each with its campaigns' years in a column, in
+        its sheets' names or in its own name (``thickness_2021.csv``). One file is
+        read as :func:`read_survey` reads it.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The tidy survey of :func:`read_survey`, the files' rows together;
+        ``attrs["source"]`` names the files (``"; "`` between them), ``attrs["sources"]``
+        lists them.
+
+    Raises
+    ------
+    InputError
+        What :func:`read_survey` raises for one file; a file given twice; a campaign
+        (section, wire, year) in two files; campaigns of one series in different files
+        with bins of different lengths.
+    """
+    paths = [Path(p) for p in paths]
+    if not paths:
+        raise InputError("no survey file given")
+    if len(paths) == 1:
+        out = read_survey(paths[0])
+        out.attrs["sources"] = [str(paths[0])]
+        return out
+    seen: dict[Path, Path] = {}
+    for p in paths:
+        key = p.resolve()
+        if key in seen:
+            raise InputError(f"{p}: given twice (as {seen[key]}); give each survey file once")
+        seen[key] = p
+    parts = []
+    origin: dict[tuple, Path] = {}
+    for p in paths:
+        part = read_survey(p)
+        for section, wire, year in part.groupby(["section", "wire", "year"], sort=False).groups:
+            if (section, wire, year) in origin:
+                where = (
+                    ""
+                    if (section, wire) == ("all", "1")
+                    else f" (section {section!r}, wire {wire!r})"
+                )
+                raise InputError(
+                    f"{p}: the {year} campaign{where} is also in "
+                    f"{origin[section, wire, year]}; give each campaign in one file only"
+                )
+            origin[section, wire, year] = p
+        parts.append(part)
+    out = pd.concat(parts, ignore_index=True)
+    out = out.sort_values(["section", "wire", "year", "position_m"], kind="stable")
+    out = out.reset_index(drop=True)
+    _check_bin_length_across_files(out, origin)
+    kinds = [k for k in KINDS if any(k in part.attrs["kinds"] for part in parts)]
+    column_map = {raw: canon for part in parts for raw, canon in part.attrs["column_map"].items()}
+    out.attrs.update(
+        source="; ".join(map(str, paths)),
+        sources=[str(p) for p in paths],
+        kinds=kinds,
+        column_map=column_map,
+    )
+    return out
+
+
+def _check_bin_length_across_files(out: pd.DataFrame, origin: dict[tuple, Path]) -> None:
+    """Campaigns of one series in different files must have bins of one length."""
+    for (section, wire), series in out.groupby(["section", "wire"], sort=False):
+        lengths = {}
+        for year, g in series.groupby("year", sort=True):
+            steps = np.diff(np.sort(g["position_m"].to_numpy()))
+            steps = steps[steps > 0]
+            if steps.size:
+                lengths[year] = float(np.median(steps))
+        if not lengths:
+            continue
+        first = next(iter(lengths))
+        for year, step in lengths.items():
+            if max(step, lengths[first]) > MAX_BIN_LENGTH_RATIO * min(step, lengths[first]):
+                where = (
+                    ""
+                    if (section, wire) == ("all", "1")
+                    else f" (section {section!r}, wire {wire!r})"
+                )
+                raise InputError(
+                    f"{origin[section, wire, year]}: the {year} campaign's bins{where} are "
+                    f"{step:g} m long, those of {first} in {origin[section, wire, first]} "
+                    f"{lengths[first]:g} m; a bin's minimum depends on its length, so give "
+                    "every campaign the same bins"
+                )
 
 
 def _check_thickness(path, raw, out, inverse, kinds) -> None:

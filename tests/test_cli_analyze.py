@@ -279,3 +279,27 @@ def test_a_campaign_off_by_more_than_the_search_is_named(tmp_path, capsys):
     assert positions("w") == positions("p")
     assert main([*argv, "--max-shift-m", "0"]) == 2
     assert "--max-shift-m" in capsys.readouterr().err
+
+
+def test_one_file_per_campaign_gives_the_findings_of_the_single_file(
+    example_run, tmp_path, monkeypatch
+):
+    # Yearly exports named by their year, given together: the same findings as the
+    # one-file survey, into reports/<the name they share>/ by default.
+    frame = pd.read_csv(EXAMPLE)
+    names = []
+    for year, campaign in frame.groupby("year"):
+        name = f"thickness_{year}.csv"
+        campaign.drop(columns="year").to_csv(tmp_path / name, index=False)
+        names.append(name)
+    monkeypatch.chdir(tmp_path)
+    argv = ["analyze", *names, "--span-m", "60", "--dropper-spacing-m", "5.5", "--quiet"]
+    assert main(argv) == 0
+    out = tmp_path / "reports" / "thickness"
+    findings = json.loads((out / "findings.json").read_text())
+    assert findings["input"]["paths"] == names
+    _, expected = example_run
+    for key in ("sections", "settings"):
+        assert findings[key] == expected[key]
+    manifest = json.loads((out / "cwa-manifest.json").read_text())
+    assert len(manifest["inputs"]) == 4

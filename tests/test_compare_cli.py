@@ -258,6 +258,33 @@ def test_bad_input_exits_2_without_output(case_files, tmp_path, capsys, extra, m
     assert not out.exists()
 
 
+def test_a_foreign_out_folder_is_refused_before_any_simulation(
+    case_files, tmp_path, capsys, monkeypatch
+):
+    import cwa.compare.run
+
+    def simulate(*args, **kwargs):
+        raise AssertionError("the comparison ran before --out was checked")
+
+    monkeypatch.setattr(cwa.compare.run, "compare_survey", simulate)
+    theirs = tmp_path / "theirs"
+    theirs.mkdir()
+    (theirs / "notes.txt").write_text("keep")
+    argv = [*_args(case_files), "--passes-per-day", "100"]
+    code, _, err = _run(capsys, [*argv, "--out", str(theirs)])
+    assert code == 2 and "was not made by cwa" in err and err.count("\n") == 1
+    assert [p.name for p in theirs.iterdir()] == ["notes.txt"]
+    # several survey files are one survey; the output may not hold any of them (here a
+    # folder of an earlier run that a survey file was saved into)
+    own = tmp_path / "own"
+    assert main(["analyze", str(case_files / "two.csv"), "--out", str(own), "--quiet"]) == 0
+    saved = own / "later.csv"
+    saved.write_text((case_files / "survey.csv").read_text())
+    code, _, err = _run(capsys, [str(saved), *argv, "--out", str(own)])
+    assert code == 2 and f"the output folder holds the input {saved}" in err
+    assert saved.exists()
+
+
 @pytest.mark.parametrize("name", sorted(BAD_EFFECT_FILES))
 def test_bad_effect_file_exits_2_without_output(case_files, tmp_path, capsys, name):
     source, message = BAD_EFFECT_FILES[name]

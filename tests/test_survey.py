@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 from cwa.errors import InputError
-from cwa.survey import read_survey
+from cwa.survey import read_survey, read_surveys
 
 
 def write(tmp_path, text: str, name: str = "s.csv"):
@@ -302,3 +302,48 @@ def test_workbook_sheets_of_different_columns_or_names_that_are_not_years(tmp_pa
         read_survey(different)
     with pytest.raises(InputError, match="no column 'year'.*or sheets named by their campaign"):
         read_survey(named)
+
+
+def test_one_file_per_campaign_reads_as_the_whole_survey(tmp_path):
+    # The measuring car's yearly exports, each named by its year and without a year
+    # column (or with one), read together: the same survey as the single file.
+    frame = _example_frame()
+    paths = []
+    for year, campaign in frame.groupby("year"):
+        p = tmp_path / f"thickness_{year}.csv"
+        (campaign.drop(columns="year") if year % 2 else campaign).to_csv(p, index=False)
+        paths.append(p)
+    expected = read_survey(EXAMPLE)
+    df = read_surveys(paths[::-1])
+    pd.testing.assert_frame_equal(df, expected)
+    assert df.attrs["sources"] == [str(p) for p in paths[::-1]]
+    # one campaign's file on its own takes its year from its name
+    assert set(read_survey(paths[2])["year"]) == {2023}
+
+
+def test_campaigns_across_files_are_checked_as_within_one(tmp_path):
+    frame = _example_frame()
+    a, b = tmp_path / "thickness_2021.csv", tmp_path / "later.csv"
+    frame[frame["year"] == 2021].drop(columns="year").to_csv(a, index=False)
+    frame[frame["year"] >= 2021].to_csv(b, index=False)
+    with pytest.raises(InputError) as err:
+        read_surveys([a, b])
+    assert str(err.value) == (
+        f"{b}: the 2021 campaign is also in {a}; give each campaign in one file only"
+    )
+    with pytest.raises(InputError, match=r"given twice"):
+        read_surveys([a, tmp_path / "." / a.name])
+    # bins of 1 m in one file against 0.5 m in the other
+    coarse = frame[(frame["year"] == 2022) & (frame["position_m"] % 1 == 0)]
+    c = tmp_path / "thickness_2022.csv"
+    coarse.drop(columns="year").to_csv(c, index=False)
+    with pytest.raises(InputError) as err:
+        read_surveys([a, c])
+    assert str(err.value).startswith(
+        f"{c}: the 2022 campaign's bins are 1 m long, those of 2021 in {a} 0.5 m"
+    )
+    # a file without a year column whose name gives none either
+    n = tmp_path / "thickness_2021_to_2022.csv"
+    frame[frame["year"] == 2022].drop(columns="year").to_csv(n, index=False)
+    with pytest.raises(InputError, match=r"no column 'year'.*named by its year"):
+        read_surveys([a, n])

@@ -15,6 +15,7 @@ from cwa.commands._offsets import (
     max_shift_from_args,
     parse_campaign_offsets,
 )
+from cwa.commands._surveys import add_survey_files_argument, survey_label, survey_stem
 from cwa.errors import InputError
 
 HELP = "Analyse a thickness survey: statistics, wear rates, spectra, irregularities."
@@ -24,9 +25,7 @@ DEFAULT_MAX_FIGURE_SERIES = 10
 
 
 def add_arguments(p) -> None:
-    p.add_argument(
-        "survey", type=Path, help="survey file (CSV, Parquet or Excel .xlsx, long format)"
-    )
+    add_survey_files_argument(p)
     p.add_argument(
         "--out", type=Path, default=None, help="output folder (default reports/<survey stem>/)"
     )
@@ -138,13 +137,13 @@ def run(args) -> int:
     from cwa.analysis.irregularities import irregularities_table
     from cwa.analyze import analyze_survey, findings_to_dict
     from cwa.outputs import CSV_FLOAT_FORMAT, check_writable, output_folder
-    from cwa.survey import read_survey
+    from cwa.survey import read_surveys
 
     t0 = time.perf_counter()
     settings = analysis_settings_from_args(args)
-    out_dir = args.out or Path("reports") / args.survey.stem
-    check_writable(out_dir, [args.survey])
-    survey = read_survey(args.survey)
+    out_dir = args.out or Path("reports") / survey_stem(args.survey)
+    check_writable(out_dir, args.survey)
+    survey = read_surveys(args.survey)
     if args.reference_year is not None and args.reference_year not in set(survey["year"]):
         years = ", ".join(str(y) for y in sorted(set(survey["year"])))
         raise InputError(f"--reference-year {args.reference_year}: not in the survey ({years})")
@@ -162,13 +161,17 @@ def run(args) -> int:
             keep_scalograms=args.figures,
         )
     except InputError as exc:
-        raise InputError(f"{args.survey}: {exc}") from None
+        raise InputError(f"{survey_label(args.survey)}: {exc}") from None
     if progress:
         progress.close()
 
     result = findings_to_dict(findings, settings)
-    result["input"] = {"path": str(args.survey), "rows": int(len(survey))}
-    with output_folder(out_dir, "analyze", [args.survey], {"argv": sys.argv[1:]}) as tmp:
+    result["input"] = {
+        "path": survey_label(args.survey),
+        "paths": [str(p) for p in args.survey],
+        "rows": int(len(survey)),
+    }
+    with output_folder(out_dir, "analyze", args.survey, {"argv": sys.argv[1:]}) as tmp:
         tables = []
         for f in findings:
             table = irregularities_table(f.irregularities)

@@ -39,15 +39,14 @@ from cwa.commands._offsets import (
     parse_campaign_offsets,
 )
 from cwa.commands._progress import simulation_progress
+from cwa.commands._surveys import add_survey_files_argument, survey_label
 from cwa.errors import InputError
 
 HELP = "Compare the wear model with a survey: error, failures, missing effects, error ladder."
 
 
 def add_arguments(p) -> None:
-    p.add_argument(
-        "survey", type=Path, help="survey file (CSV, Parquet or Excel .xlsx, long format)"
-    )
+    add_survey_files_argument(p)
     add_case_arguments(p, "named case, e.g. dutch-1.5kv")
     p.add_argument("--speed-kmh", type=float, default=None, help="nominal speed v [km/h]")
     p.add_argument(
@@ -153,9 +152,9 @@ def parse_effects(text: str) -> tuple[list[str], list[str]]:
 
 def _series(args):
     from cwa.analysis.alignment import align_survey
-    from cwa.survey import read_survey
+    from cwa.survey import read_surveys
 
-    survey = read_survey(args.survey)
+    survey = read_surveys(args.survey)
     offsets = parse_campaign_offsets(args.campaign_offset)
     years = set(int(y) for y in survey["year"])
     if args.reference_year is not None and args.reference_year not in years:
@@ -176,11 +175,14 @@ def _series(args):
     ]
     if not chosen:
         raise InputError(
-            f"{args.survey}: no series for --section {args.section} --wire {args.wire}"
+            f"{survey_label(args.survey)}: no series for --section {args.section} "
+            f"--wire {args.wire}"
         )
     if len(chosen) > 1:
         names = ", ".join(f"{s.section}/{s.wire}" for s in chosen)
-        raise InputError(f"{args.survey} holds several series ({names}); give --section and --wire")
+        raise InputError(
+            f"{survey_label(args.survey)} holds several series ({names}); give --section and --wire"
+        )
     return chosen[0]
 
 
@@ -241,6 +243,11 @@ def run(args) -> int:
             raise InputError(
                 f"--{name.replace('_', '-')}: must be a positive number, got {value:g}"
             )
+    from cwa.outputs import check_writable
+
+    inputs = [p for p in (*args.survey, args.config, *args.effect_file) if p is not None]
+    # before minutes of simulation, not after them
+    check_writable(args.out, inputs)
     per_year = None
     if args.passes_per_day is not None or args.passes_per_year is not None:
         per_year = MONTHS_PER_YEAR * passes_per_month(args.passes_per_day, args.passes_per_year)
@@ -285,7 +292,6 @@ def run(args) -> int:
     from cwa.report.compare_figures import compare_figures
     from cwa.report.figures import save_figures
 
-    inputs = [p for p in (args.survey, args.config, *args.effect_file) if p is not None]
     parameters = {
         k: (str(v) if isinstance(v, Path) else [str(x) for x in v] if isinstance(v, list) else v)
         for k, v in vars(args).items()

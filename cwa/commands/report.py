@@ -14,6 +14,7 @@ from cwa.commands._offsets import (
     add_max_shift_argument,
     check_campaign_offsets,
 )
+from cwa.commands._surveys import add_survey_files_argument, survey_stem
 from cwa.errors import InputError
 
 HELP = "Write the yearly report (report.html and report.pdf) of a thickness survey."
@@ -23,9 +24,7 @@ def add_arguments(p) -> None:
     from cwa.commands._case import add_height_irregularity_arguments
     from cwa.report.content import DEFAULT_MAX_FIGURE_SERIES
 
-    p.add_argument(
-        "survey", type=Path, help="survey file (CSV, Parquet or Excel .xlsx, long format)"
-    )
+    add_survey_files_argument(p)
     p.add_argument(
         "--year",
         type=int,
@@ -192,14 +191,14 @@ def run(args) -> int:
     from cwa.report.document import ReportInput
     from cwa.report.html import render_html
     from cwa.report.pdf import write_pdf
-    from cwa.survey import read_survey
+    from cwa.survey import read_surveys
 
     t0 = time.perf_counter()
     model_request = _model_request(args)
     settings = analysis_settings_from_args(args)
     if args.figures < 0:
         raise InputError("--figures: expected 0 or more")
-    survey = read_survey(args.survey)
+    survey = read_surveys(args.survey)
     survey, year, all_years = _restricted(survey, args.year)
     if args.reference_year is not None and args.reference_year not in set(survey["year"]):
         used = ", ".join(str(y) for y in sorted(set(survey["year"])))
@@ -212,13 +211,12 @@ def run(args) -> int:
     if settings.campaign_offsets_m:
         used_offsets = {y: v for y, v in settings.campaign_offsets_m.items() if y <= year}
         settings = dataclasses.replace(settings, campaign_offsets_m=used_offsets or None)
-    out_dir = args.out or Path("reports") / args.survey.stem / f"report-{year}"
-    check_writable(out_dir, [args.survey])
+    out_dir = args.out or Path("reports") / survey_stem(args.survey) / f"report-{year}"
+    check_writable(out_dir, args.survey)
 
     findings = analyze_survey(survey, settings)
     source = ReportInput(
-        file_name=args.survey.name,
-        sha256=sha256_of(args.survey),
+        files=tuple((p.name, sha256_of(p)) for p in args.survey),
         year=year,
         years_in_survey=all_years,
         created_utc=dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),
@@ -235,7 +233,7 @@ def run(args) -> int:
     )
     params = {"argv": sys.argv[1:], "year": year}
     try:
-        with output_folder(out_dir, "report", [args.survey], params) as tmp:
+        with output_folder(out_dir, "report", args.survey, params) as tmp:
             (tmp / "report.html").write_text(render_html(report), encoding="utf-8")
             n_pages = write_pdf(report, tmp / "report.pdf")
     finally:

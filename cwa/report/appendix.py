@@ -45,7 +45,8 @@ def appendix_section(
     used = [y for y in source.years_in_survey if y <= source.year]
     sec.blocks.append(
         Paragraph(
-            f"Input {source.file_name}, SHA-256 {source.sha256}. Campaigns in the file: "
+            f"Input {', '.join(f'{name} (SHA-256 {sha})' for name, sha in source.files)}. "
+            f"Campaigns in the survey: "
             f"{', '.join(map(str, source.years_in_survey))}; this report for {source.year} uses "
             f"{', '.join(map(str, used))}. Made {source.created_utc}."
         )

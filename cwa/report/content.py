@@ -568,7 +568,7 @@ def build_report(
     with_figures = series_order(findings)[:max_figure_series]
     names = sorted({f.section for f in findings})
     subtitle = (
-        f"Survey {source.file_name}, campaign {source.year}; "
+        f"Survey {_files_named(source.files)}, campaign {source.year}; "
         f"{len(names)} section{'s' if len(names) != 1 else ''}"
     )
     # The figures stay open until both renderers have drawn them (Report.close).
@@ -583,3 +583,11 @@ def build_report(
             sections.append(model_section(comparison, structure))
         sections.append(appendix_section(findings, settings, source, with_figures, comparison))
     return Report(f"Contact-wire report {source.year}", subtitle, sections)
+
+
+def _files_named(files) -> str:
+    """The survey's files for a title: the file, or the first and last of several."""
+    names = [name for name, _ in files]
+    if len(names) == 1:
+        return names[0]
+    return f"{names[0]} … {names[-1]} ({len(names)} files)"

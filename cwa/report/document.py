@@ -97,10 +97,8 @@ class ReportInput:
 
     Attributes
     ----------
-    file_name : str
-        Name of the survey file.
-    sha256 : str
-        SHA-256 of the survey file (hex).
+    files : tuple of (str, str)
+        Name and SHA-256 (hex) of each survey file.
     year : int
         Report year: only campaigns up to it were analysed.
     years_in_survey : tuple of int
@@ -112,8 +110,7 @@ class ReportInput:
         current), or None.
     """
 
-    file_name: str
-    sha256: str
+    files: tuple[tuple[str, str], ...]
     year: int
     years_in_survey: tuple[int, ...]
     created_utc: str
