@@ -369,7 +369,8 @@ def read_surveys(paths) -> pd.DataFrame:
     for p in paths:
         key = p.resolve()
         if key in seen:
-            raise InputError(f"{p}: given twice (as {seen[key]}); give each survey file once")
+            also = "" if str(seen[key]) == str(p) else f" (also as {seen[key]})"
+            raise InputError(f"{p}: given twice{also}; give each survey file once")
         seen[key] = p
     parts = []
     origin: dict[tuple, Path] = {}
