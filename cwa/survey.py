@@ -29,7 +29,6 @@ or row, and what was expected; the input file is only read.
 
 from __future__ import annotations
 
-import difflib
 import re
 from pathlib import Path
 
@@ -37,21 +36,21 @@ import numpy as np
 import pandas as pd
 
 from cwa.errors import InputError
+from cwa.headers import (
+    METRES,
+    MILLIMETRES,
+    POSITION_ALIASES,
+    canonical_header,
+    map_columns,
+    missing_column_message,
+)
 from cwa.tables import numeric_column, read_table, row_label, text_cells
 
 #: Accepted header variants (matched case-insensitively, spaces/dashes as underscores).
 COLUMN_ALIASES: dict[str, tuple[str, ...]] = {
     "year": ("year", "campaign", "survey_year", "campaign_year"),
     "date": ("date", "survey_date", "campaign_date", "measurement_date"),
-    "position_m": (
-        "position_m",
-        "position",
-        "pos_m",
-        "pos",
-        "chainage_m",
-        "distance_m",
-        "x_m",
-    ),
+    "position_m": POSITION_ALIASES,
     "avg_thickness_mm": (
         "avg_thickness_mm",
         "average_thickness_mm",
@@ -93,65 +92,15 @@ THICKNESS_COLUMNS = {"avg": "avg_thickness_mm", "min": "min_thickness_mm"}
 #: The unit a column is read in, where a header may state one in brackets
 #: ("Position (m)", "Avg thickness [mm]"), with the spellings read as it.
 COLUMN_UNITS: dict[str, tuple[str, ...]] = {
-    "position_m": ("m", "metre", "metres", "meter", "meters"),
-    "avg_thickness_mm": ("mm", "millimetre", "millimetres", "millimeter", "millimeters"),
-    "min_thickness_mm": ("mm", "millimetre", "millimetres", "millimeter", "millimeters"),
+    "position_m": METRES,
+    "avg_thickness_mm": MILLIMETRES,
+    "min_thickness_mm": MILLIMETRES,
 }
-_BRACKETED = re.compile(r"^(.*?)\s*[(\[]([^()\[\]]*)[)\]]\s*$")
-
-
-def _normalise_header(name: str) -> str:
-    # "Min. thickness" and "min-thickness" are "min_thickness"
-    return re.sub(r"[\s\-.]+", "_", str(name).strip().lower()).strip("_")
 
 
 def _canonical(raw: str) -> tuple[str | None, str | None]:
-    """The canonical column a header names, and the unit it states in brackets.
-
-    "Position (m)" is ``position_m`` like "position_m" and "Position"; "Chainage (km)"
-    is ``position_m`` stated in km (refused by :func:`_map_columns`). A bracket that
-    is not one word ("Position (from mast 1)"), or after a column without a unit
-    ("Year (campaign)"), is a remark and passed over.
-    """
-    lookup = {alias: canon for canon, aliases in COLUMN_ALIASES.items() for alias in aliases}
-    match = _BRACKETED.match(str(raw).strip())
-    if match is None:
-        return lookup.get(_normalise_header(raw)), None
-    base = _normalise_header(match.group(1))
-    unit = match.group(2).strip().lower()
-    # "chainage (m)" is the alias "chainage_m"; "position (m)" the alias "position"
-    canon = lookup.get(f"{base}_{unit}") or lookup.get(base)
-    if canon is None:
-        # "chainage (km)": an alias less its unit, stated in another unit
-        for name, units in COLUMN_UNITS.items():
-            stems = {a.removesuffix(f"_{units[0]}") for a in COLUMN_ALIASES[name]}
-            if base in stems:
-                canon = name
-    if not re.fullmatch(r"[a-zµ]+", unit):
-        # "Chainage (from mast 1)": a remark, not a unit
-        return canon, None
-    return canon, (unit if canon in COLUMN_UNITS else None)
-
-
-def _map_columns(path: Path, columns: list[str]) -> dict[str, str]:
-    """Map raw headers to canonical names; unknown headers are ignored."""
-    mapping: dict[str, str] = {}
-    for raw in columns:
-        canon, unit = _canonical(raw)
-        if canon is None:
-            continue
-        if unit is not None and unit not in COLUMN_UNITS[canon]:
-            raise InputError(
-                f"{path}: column {raw!r} is in {unit!r}; {canon} is read in "
-                f"{COLUMN_UNITS[canon][0]} (convert the column, or correct its header)"
-            )
-        if canon in mapping.values():
-            other = next(r for r, c in mapping.items() if c == canon)
-            raise InputError(
-                f"{path}: columns {other!r} and {raw!r} both give {canon!r}; keep one of them"
-            )
-        mapping[raw] = canon
-    return mapping
+    """The survey column a header names, and the unit it states (:mod:`cwa.headers`)."""
+    return canonical_header(raw, COLUMN_ALIASES, COLUMN_UNITS)
 
 
 def _has_position_column(columns: list[str]) -> bool:
@@ -178,17 +127,7 @@ def _year_in_name(path: Path) -> int | None:
 
 
 def _suggest(path: Path, columns: list[str], wanted: str) -> str:
-    aliases = COLUMN_ALIASES[wanted]
-    normalised = {_normalise_header(c): c for c in columns}
-    close = difflib.get_close_matches(wanted, list(normalised), n=1, cutoff=0.6)
-    if not close:
-        for alias in aliases:
-            close = difflib.get_close_matches(alias, list(normalised), n=1, cutoff=0.75)
-            if close:
-                break
-    hint = f" (is {normalised[close[0]]!r} a misspelling?)" if close else ""
-    found = ", ".join(repr(c) for c in columns) or "none"
-    return f"{path}: no column {wanted!r}{hint}; found columns: {found}"
+    return missing_column_message(path, columns, wanted, COLUMN_ALIASES)
 
 
 def _years_from_dates(path: Path, df: pd.DataFrame, raw: str):
@@ -249,7 +188,7 @@ def read_survey(path: str | Path) -> pd.DataFrame:
         if columns:
             raise InputError(f"{path}: header only, no data rows")
         raise InputError(f"{path}: file is empty, expected a header and one row per bin")
-    mapping = _map_columns(path, columns)
+    mapping = map_columns(path, columns, COLUMN_ALIASES, COLUMN_UNITS)
     inverse = {canon: rawname for rawname, canon in mapping.items()}
 
     undated = "year" not in inverse and "date" not in inverse

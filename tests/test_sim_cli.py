@@ -234,6 +234,9 @@ def test_height_irregularity_enters_like_wear(tiny, tmp_path, capsys):
         ("position_m,offset_mm\n500,1\n600,2\n", "miss the modelled line (0 to 60 m)"),
         ("position_m,offset_mm\n22,0.3\n", "1 row(s)"),
         ("position_m;offset_mm\n22;0,3\n30;0,3;7\n", "not a readable CSV"),
+        ("Position (km),Offset (mm)\n0.022,0.3\n0.030,0.3\n", "'Position (km)' is in 'km'"),
+        ("position_m,offset_mm,Offset (mm)\n22,0.3,0.3\n30,0.3,0.3\n", "both give"),
+        ("position_m,ofset_mm\n22,0.3\n30,0.3\n", "is 'ofset_mm' a misspelling?"),
     ],
 )
 def test_bad_height_irregularity_file_exit_2(tiny, tmp_path, capsys, text, needle):
@@ -250,8 +253,9 @@ def test_bad_height_irregularity_file_exit_2(tiny, tmp_path, capsys, text, needl
 
 
 def test_height_irregularity_rows_in_any_order_and_with_decimal_commas(tiny, tmp_path):
-    """A profile exported by a spreadsheet (semicolons, decimal commas, rows unsorted)
-    is the same profile as the sorted comma-separated one."""
+    """A profile exported by a spreadsheet (semicolons, decimal commas, rows unsorted,
+    headers with their units in brackets) is the same profile as the sorted
+    comma-separated one."""
     from cwa.commands._case import read_height_irregularity
     from cwa.sim import read_case_toml
 
@@ -259,7 +263,7 @@ def test_height_irregularity_rows_in_any_order_and_with_decimal_commas(tiny, tmp
     plain = tmp_path / "plain.csv"
     plain.write_text("position_m,offset_mm\n22.0,0.3\n26.5,-1.25\n30.0,0.3\n")
     local = tmp_path / "local.csv"
-    local.write_text("position_m;offset_mm\n30;0,3\n22,0;0,3\n26,5;-1,25\n")
+    local.write_text("Chainage (m);Height offset [mm]\n30;0,3\n22,0;0,3\n26,5;-1,25\n")
     a = read_height_irregularity(plain, catenary)
     b = read_height_irregularity(local, catenary)
     np.testing.assert_array_equal(a.position_m, [22.0, 26.5, 30.0])

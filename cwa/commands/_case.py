@@ -10,6 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from cwa.errors import InputError
+from cwa.headers import METRES, MILLIMETRES, POSITION_ALIASES
 
 
 def add_case_arguments(p, preset_help: str = "named case (see the error for the list)") -> None:
@@ -137,32 +138,54 @@ HEIGHT_IRREGULARITY_LIMIT_MM = 500.0
 built to tens of millimetres, so larger values are a unit or column mistake."""
 
 
+#: Header spellings of a height profile's columns (matched as a survey's are,
+#: :mod:`cwa.headers`: "Position (m)", "Height offset [mm]").
+HEIGHT_PROFILE_ALIASES = {
+    "position_m": POSITION_ALIASES,
+    "offset_mm": (
+        "offset_mm",
+        "offset",
+        "height_offset_mm",
+        "height_offset",
+        "height_irregularity_mm",
+        "height_irregularity",
+        "irregularity_mm",
+        "irregularity",
+        "z_mm",
+    ),
+}
+HEIGHT_PROFILE_UNITS = {"position_m": METRES, "offset_mm": MILLIMETRES}
+
+
 def read_height_irregularity(path: Path | None, catenary=None):
     """Installation height irregularity from a CSV, Parquet or Excel table.
 
     Columns ``position_m`` (model positions [m], any order) and ``offset_mm`` (height
-    of the wire underside [mm], positive = higher). The profile is zero outside its
-    positions (:class:`cwa.sim.model.ContactOffset`); given ``catenary``, a profile
-    that does not reach the modelled line at all is an error, since it would change
-    nothing.
+    of the wire underside [mm], positive = higher), under any header of
+    :data:`HEIGHT_PROFILE_ALIASES`, a unit in brackets checked ("Offset (mm)"). The
+    profile is zero outside its positions (:class:`cwa.sim.model.ContactOffset`);
+    given ``catenary``, a profile that does not reach the modelled line at all is an
+    error, since it would change nothing.
     """
     if path is None:
         return None
     import numpy as np
 
+    from cwa.headers import map_columns, missing_column_message
     from cwa.sim.model import ContactOffset
     from cwa.tables import numeric_column, read_table, row_label
 
     path = Path(path)
     table = read_table(path, "one row per position")
-    headers = {str(c).strip().lower(): c for c in table.columns}
-    missing = [c for c in ("position_m", "offset_mm") if c not in headers]
-    if missing:
-        found = ", ".join(repr(str(c)) for c in table.columns) or "none"
-        raise InputError(
-            f"{path}: no column {', '.join(repr(c) for c in missing)}; found columns: "
-            f"{found} (expected position_m [m] and offset_mm [mm])"
-        )
+    columns = [str(c) for c in table.columns]
+    mapping = map_columns(path, columns, HEIGHT_PROFILE_ALIASES, HEIGHT_PROFILE_UNITS)
+    headers = {canon: raw for raw, canon in mapping.items()}
+    for wanted in ("position_m", "offset_mm"):
+        if wanted not in headers:
+            raise InputError(
+                missing_column_message(path, columns, wanted, HEIGHT_PROFILE_ALIASES)
+                + " (expected position_m [m] and offset_mm [mm])"
+            )
     if len(table) < 2:
         raise InputError(f"{path}: {len(table)} row(s); a height profile needs at least 2")
     x = numeric_column(path, table, headers["position_m"], "position_m [m]", False)
