@@ -1,4 +1,4 @@
-"""Reading the tables users give cwa (surveys, height profiles): CSV, Parquet or Excel.
+"""Reading the tables users give cwa (surveys, height profiles): CSV, Parquet or a workbook.
 
 Everything is read as text first, so that a cell that is not a number can be reported
 by its line (CSV), row (Parquet) or sheet and row (workbook) and its column, instead of
@@ -18,14 +18,17 @@ from cwa.errors import InputError
 #: Cells read as gaps: empty, or a marker for no value that spreadsheets and databases
 #: write (a subset of pandas' defaults; "#N/A" is Excel's).
 EMPTY_CELLS = ("", "nan", "NaN", "NA", "null", "NULL", "None", "<NA>", "N/A", "n/a", "#N/A")
-#: Excel workbooks read (with openpyxl); an OpenDocument one is named, not read.
-WORKBOOK_SUFFIXES = (".xlsx", ".xlsm")
+#: Workbooks read, and the pandas engine that reads each: Excel (openpyxl) and
+#: OpenDocument, as LibreOffice saves them (odfpy).
+WORKBOOK_ENGINES = {".xlsx": "openpyxl", ".xlsm": "openpyxl", ".ods": "odf"}
+#: What a table file may be, for the messages.
+EXPECTED = "a CSV, Parquet or workbook (.xlsx, .ods) file"
 
 
 def read_table(
     path: Path, rows: str, sheet_filter: Callable[[list[str]], bool] | None = None
 ) -> pd.DataFrame:
-    """A CSV, Parquet or Excel file as a DataFrame of text cells (Parquet keeps its types).
+    """A CSV, Parquet or workbook file as a DataFrame of text cells (Parquet keeps its types).
 
     Parameters
     ----------
@@ -54,7 +57,7 @@ def read_table(
     if not path.exists():
         raise InputError(f"{path}: file does not exist")
     if path.is_dir():
-        raise InputError(f"{path}: is a folder, expected a CSV, Parquet or Excel file")
+        raise InputError(f"{path}: is a folder, expected {EXPECTED}")
     with path.open("rb") as fh:
         head = fh.read(4096)
     if head[:4] == b"PAR1":
@@ -68,18 +71,14 @@ def read_table(
         raise InputError(f"{path}: not a Parquet file (no PAR1 magic bytes)")
     if not head.strip():
         raise InputError(f"{path}: file is empty, expected a header and {rows}")
-    if head[:4] == b"PK\x03\x04" and path.suffix.lower() in WORKBOOK_SUFFIXES:
+    if head[:4] == b"PK\x03\x04" and path.suffix.lower() in WORKBOOK_ENGINES:
         return _read_workbook(path, rows, sheet_filter)
-    if head[:4] == b"PK\x03\x04" and path.suffix.lower() == ".ods":
-        raise InputError(
-            f"{path}: an OpenDocument spreadsheet; save it as .xlsx or CSV and give that"
-        )
     if b"\x00" in head:
-        raise InputError(f"{path}: binary content, expected a CSV, Parquet or Excel file")
+        raise InputError(f"{path}: binary content, expected {EXPECTED}")
     try:
         text_head = head.decode("utf-8-sig")
     except UnicodeDecodeError:
-        raise InputError(f"{path}: not UTF-8 text, expected a CSV, Parquet or Excel file") from None
+        raise InputError(f"{path}: not UTF-8 text, expected {EXPECTED}") from None
     first_line = text_head.splitlines()[0]
     # The separator the header uses most: spreadsheets in locales with a decimal comma
     # export with semicolons (or tabs), and then the numbers carry decimal commas.
@@ -96,19 +95,23 @@ def read_table(
     except (pd.errors.ParserError, UnicodeDecodeError) as exc:
         detail = str(exc).strip().splitlines()[0].replace("Error tokenizing data. C error: ", "")
         raise InputError(
-            f"{path}: not a readable CSV file ({detail}); expected a CSV, Parquet or Excel file"
+            f"{path}: not a readable CSV file ({detail}); expected {EXPECTED}"
         ) from None
     table.attrs.update(is_csv=True, decimal_comma=sep != ",")
     return table
 
 
 def _read_workbook(path: Path, rows: str, sheet_filter) -> pd.DataFrame:
-    """The table of an Excel workbook: see :func:`read_table`."""
+    """The table of a workbook (Excel or OpenDocument): see :func:`read_table`."""
     try:
         sheets = pd.read_excel(
-            path, sheet_name=None, dtype=str, keep_default_na=False, engine="openpyxl"
+            path,
+            sheet_name=None,
+            dtype=str,
+            keep_default_na=False,
+            engine=WORKBOOK_ENGINES[path.suffix.lower()],
         )
-    except Exception as exc:  # openpyxl and zipfile raise several types for bad files
+    except Exception as exc:  # openpyxl, odfpy and zipfile raise several types for bad files
         detail = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise InputError(f"{path}: unreadable workbook ({detail})") from None
     filled = {str(name): t for name, t in sheets.items() if len(t.columns)}

@@ -215,15 +215,15 @@ def test_neither_csv_nor_parquet(tmp_path):
     p.write_bytes(b"\x00\x01\x02 not parquet")
     with pytest.raises(InputError, match="not a Parquet file"):
         read_survey(p)
-    # A workbook (a zip archive) that is not one is named as unreadable, an OpenDocument
-    # one as such; other binary files as binary.
+    # A workbook (a zip archive) that is not one is named as unreadable; other binary
+    # files as binary.
     q = tmp_path / "s.xlsx"
     q.write_bytes(b"PK\x03\x04\x00\x00binary")
     with pytest.raises(InputError, match="s.xlsx: unreadable workbook"):
         read_survey(q)
     o = tmp_path / "s.ods"
     o.write_bytes(b"PK\x03\x04\x00\x00binary")
-    with pytest.raises(InputError, match="s.ods: an OpenDocument spreadsheet; save it as .xlsx"):
+    with pytest.raises(InputError, match="s.ods: unreadable workbook"):
         read_survey(o)
     r = tmp_path / "s.csv"
     r.write_bytes(b"PK\x03\x04\x00\x00binary")
@@ -251,21 +251,31 @@ def _example_frame():
     return pd.read_csv(EXAMPLE)
 
 
-def test_an_excel_workbook_reads_as_its_csv(tmp_path):
+@pytest.mark.parametrize("suffix", [".xlsx", ".ods"])
+def test_a_workbook_reads_as_its_csv(tmp_path, suffix):
     # One data sheet beside a sheet of notes, or one sheet per campaign named by its
-    # year (without a year column): the same survey as the CSV, to the last bit.
+    # year (without a year column): the same survey as the CSV, to the last bit, from
+    # Excel and from LibreOffice (OpenDocument).
     frame = _example_frame()
-    one, by_year = tmp_path / "one.xlsx", tmp_path / "by_year.xlsx"
-    with pd.ExcelWriter(one) as book:
+    csv = EXAMPLE
+    if suffix == ".ods":
+        # odfpy reads some 2000 cells a second: the first 100 m of the line will do
+        frame = frame[frame["position_m"] < 100.0]
+        csv = tmp_path / "first_100_m.csv"
+        frame.to_csv(csv, index=False)
+    one, by_year = tmp_path / f"one{suffix}", tmp_path / f"by_year{suffix}"
+    # named, since pandas 3.1 picks openpyxl for a Path ending .ods
+    engine = {".xlsx": "openpyxl", ".ods": "odf"}[suffix]
+    with pd.ExcelWriter(one, engine=engine) as book:
         notes = pd.DataFrame({"read me": ["coach runs 2021-2024"]})
         notes.to_excel(book, sheet_name="notes", index=False)
         frame.to_excel(book, sheet_name="data", index=False)
-    with pd.ExcelWriter(by_year) as book:
+    with pd.ExcelWriter(by_year, engine=engine) as book:
         legend = pd.DataFrame({"legend": ["thickness in mm"]})
         legend.to_excel(book, sheet_name="legend", index=False)
         for year, campaign in frame.groupby("year"):
             campaign.drop(columns="year").to_excel(book, sheet_name=str(year), index=False)
-    expected = read_survey(EXAMPLE)
+    expected = read_survey(csv)
     for path in (one, by_year):
         pd.testing.assert_frame_equal(read_survey(path), expected)
 

@@ -158,7 +158,7 @@ HEIGHT_PROFILE_UNITS = {"position_m": METRES, "offset_mm": MILLIMETRES}
 
 
 def read_height_irregularity(path: Path | None, catenary=None):
-    """Installation height irregularity from a CSV, Parquet or Excel table.
+    """Installation height irregularity from a CSV, Parquet or workbook table.
 
     Columns ``position_m`` (model positions [m], any order) and ``offset_mm`` (height
     of the wire underside [mm], positive = higher), under any header of
@@ -225,7 +225,7 @@ def add_height_irregularity_arguments(p) -> None:
         "--height-irregularity",
         default="none",
         help="installation height irregularity of the line: none, low, high, an RMS in mm "
-        "(the profile of cwa.wear.irregularity) or a table (CSV, Parquet, .xlsx) with "
+        "(the profile of cwa.wear.irregularity) or a table (CSV, Parquet, .xlsx, .ods) with "
         "position_m (model positions) and offset_mm",
     )
     p.add_argument(

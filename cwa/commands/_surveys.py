@@ -13,8 +13,9 @@ def add_survey_files_argument(p) -> None:
         "survey",
         type=Path,
         nargs="+",
-        help="survey file (CSV, Parquet or Excel .xlsx, long format); several files are "
-        "read as one survey, e.g. one a campaign named by its year (thickness_2021.csv)",
+        help="survey file (CSV, Parquet or a workbook .xlsx or .ods; long format); several "
+        "files are read as one survey, e.g. one a campaign named by its year "
+        "(thickness_2021.csv)",
     )
 
 

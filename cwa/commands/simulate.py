@@ -31,7 +31,7 @@ def add_arguments(p) -> None:
         "--height-irregularity",
         type=Path,
         default=None,
-        help="table (CSV, Parquet, .xlsx) with position_m and offset_mm: installation "
+        help="table (CSV, Parquet, .xlsx, .ods) with position_m and offset_mm: installation "
         "height irregularity (model positions; positive = wire underside higher)",
     )
     p.add_argument("--out", type=Path, default=None, help="forces file, .csv or .parquet")
