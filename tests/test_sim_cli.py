@@ -172,7 +172,13 @@ def test_wear_survey_must_cover_the_section(tiny, tmp_path, capsys):
         ],
     )
     assert code == 2
-    assert "analysed section" in err and len(err.strip().splitlines()) == 1
+    assert f"{survey}: the wear survey covers" in err and "analysed section" in err
+    assert len(err.strip().splitlines()) == 1
+    assert not out_file.exists()
+    # a campaign the file does not hold is named with the file
+    argv = ["--config", str(tiny), *TINY_ARGS, "--wear", str(survey), "--year", "2021"]
+    code, out, err = _run(capsys, [*argv, "--out", str(out_file)])
+    assert code == 2 and f"{survey}: the survey has no campaign 2021; it has [2020]" in err
     assert not out_file.exists()
 
 

@@ -121,15 +121,20 @@ def survey_thickness_loss(
     from cwa.survey import read_survey
 
     offset_m = catenary.analysed_section_m[0] if survey_offset_m is None else survey_offset_m
-    loss = wear_offset_from_survey(
-        read_survey(survey),
-        year,
-        catenary.nominal_thickness_mm,
-        offset_m,
-        section=section,
-        wire=wire,
-    )
-    check_coverage(loss, catenary.analysed_section_m)
+    table = read_survey(survey)
+    try:
+        loss = wear_offset_from_survey(
+            table,
+            year,
+            catenary.nominal_thickness_mm,
+            offset_m,
+            section=section,
+            wire=wire,
+        )
+        check_coverage(loss, catenary.analysed_section_m)
+    except InputError as exc:
+        # the checks know the table, not the file: name it, as every input error does
+        raise InputError(f"{survey}: {exc}") from None
     return loss
 
 
