@@ -232,7 +232,7 @@ BAD_EFFECT_FILES = {
         (["--passes-per-day", "100", "--effects", "mechanical,+frication"], "unknown effect"),
         (["--effects", "mechanical"], "needs passes"),
         (["--passes-per-day", "100", "--effects", "mechanical,+arcing"], "needs current"),
-        (["--passes-per-day", "100", "--survey-offset-m", "45"], "outside the simulated line"),
+        (["--passes-per-day", "100", "--survey-offset-m", "45"], "survey.csv: the survey covers"),
         (["--passes-per-day", "100", "--effects", "+arcing"], "baseline"),
         (["--passes-per-day", "100", "--speed-count", "4"], "--speed-count"),
         (["--passes-per-day", "100", "--speed-kmh", "nan"], "--speed-kmh: must be a positive"),
@@ -255,6 +255,18 @@ def test_bad_input_exits_2_without_output(case_files, tmp_path, capsys, extra, m
     code, _, err = _run(capsys, [*_args(case_files), *extra, "--out", str(out)])
     assert code == 2
     assert message in err and err.count("\n") == 1
+    assert not out.exists()
+
+
+def test_a_single_campaign_is_refused_naming_its_file(case_files, tmp_path, capsys):
+    one = tmp_path / "thickness_2021.csv"
+    survey = pd.read_csv(case_files / "survey.csv")
+    survey[survey["year"] == 2021].drop(columns="year").to_csv(one, index=False)
+    out = tmp_path / "bad"
+    argv = [str(one), *_args(case_files)[1:], "--passes-per-day", "100", "--out", str(out)]
+    code, _, err = _run(capsys, argv)
+    assert code == 2 and err.count("\n") == 1
+    assert f"{one}: one campaign (2021); a comparison needs at least two" in err
     assert not out.exists()
 
 

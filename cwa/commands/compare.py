@@ -183,7 +183,15 @@ def _series(args):
         raise InputError(
             f"{survey_label(args.survey)} holds several series ({names}); give --section and --wire"
         )
-    return chosen[0]
+    series = chosen[0]
+    if series.years.size < 2:
+        held = ", ".join(str(int(y)) for y in series.years)
+        raise InputError(
+            f"{survey_label(args.survey)}: one campaign ({held}); a comparison needs at least "
+            "two (the loss between them); give the other campaigns too, in the file or as "
+            "more files"
+        )
+    return series
 
 
 def _residual_table(comparison):
@@ -273,6 +281,12 @@ def run(args) -> int:
         )[0],
     )
     series = _series(args)
+    from cwa.compare.locations import model_position_m
+
+    try:
+        model_position_m(series.position_m, catenary, args.survey_offset_m)
+    except InputError as exc:
+        raise InputError(f"{survey_label(args.survey)}: {exc}") from None
 
     with simulation_progress("compare", quiet=args.quiet) as update:
         comparison = compare_survey(
