@@ -21,6 +21,8 @@ EMPTY_CELLS = ("", "nan", "NaN", "NA", "null", "NULL", "None", "<NA>", "N/A", "n
 #: Workbooks read, and the pandas engine that reads each: Excel (openpyxl) and
 #: OpenDocument, as LibreOffice saves them (odfpy).
 WORKBOOK_ENGINES = {".xlsx": "openpyxl", ".xlsm": "openpyxl", ".ods": "odf"}
+#: The first bytes of a compound (OLE2) file, which an Excel 97-2003 workbook is.
+OLE2_MAGIC = b"\xd0\xcf\x11\xe0\xa1\xb1\x1a\xe1"
 #: What a table file may be, for the messages.
 EXPECTED = "a CSV, Parquet or workbook (.xlsx, .ods) file"
 
@@ -73,6 +75,11 @@ def read_table(
         raise InputError(f"{path}: file is empty, expected a header and {rows}")
     if head[:4] == b"PK\x03\x04" and path.suffix.lower() in WORKBOOK_ENGINES:
         return _read_workbook(path, rows, sheet_filter)
+    if head[:8] == OLE2_MAGIC:
+        # Excel 97-2003 (.xls) is a compound file, not a zip: no reader kept up for it
+        raise InputError(
+            f"{path}: an Excel 97-2003 workbook (.xls); save it as .xlsx or CSV and give that"
+        )
     if b"\x00" in head:
         raise InputError(f"{path}: binary content, expected {EXPECTED}")
     try:

@@ -225,6 +225,10 @@ def test_neither_csv_nor_parquet(tmp_path):
     o.write_bytes(b"PK\x03\x04\x00\x00binary")
     with pytest.raises(InputError, match="s.ods: unreadable workbook"):
         read_survey(o)
+    x = tmp_path / "s.xls"  # Excel 97-2003: a compound file, named as such
+    x.write_bytes(b"\xd0\xcf\x11\xe0\xa1\xb1\x1a\xe1" + bytes(504))
+    with pytest.raises(InputError, match=r"s.xls: an Excel 97-2003 workbook \(.xls\); save"):
+        read_survey(x)
     r = tmp_path / "s.csv"
     r.write_bytes(b"PK\x03\x04\x00\x00binary")
     with pytest.raises(InputError, match="binary"):
