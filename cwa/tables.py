@@ -59,7 +59,10 @@ def read_table(
     if not path.exists():
         raise InputError(f"{path}: file does not exist")
     if path.is_dir():
-        raise InputError(f"{path}: is a folder, expected {EXPECTED}")
+        # a folder of yearly exports: the survey commands read several files as one
+        raise InputError(
+            f"{path}: is a folder, expected {EXPECTED} (give the files in it, e.g. {path}/*.csv)"
+        )
     with path.open("rb") as fh:
         head = fh.read(4096)
     if head[:4] == b"PAR1":

@@ -246,6 +246,8 @@ def test_text_that_is_not_a_table(tmp_path):
 def test_missing_path(tmp_path):
     with pytest.raises(InputError, match="does not exist"):
         read_survey(tmp_path / "nope.csv")
+    with pytest.raises(InputError, match=r"is a folder, .* \(give the files in it, e.g. "):
+        read_survey(tmp_path)
 
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "data" / "example" / "thickness.csv"
