@@ -21,8 +21,8 @@ sorted by section, wire, year and position. The file is read by :mod:`cwa.tables
 (CSV separated by commas, semicolons or tabs, decimal commas with the latter two;
 Parquet; or an Excel or OpenDocument workbook, whose sheets with a position column are
 read one after the other and, without a year or date column, give each row the year
-they are named by). :func:`read_surveys` reads several files as one survey (one file per campaign,
-named by its year, say). Every problem with the file raises
+they are named by). :func:`read_surveys` reads several files as one survey (one file
+per campaign, named by its year, say). Every problem with the file raises
 :class:`cwa.errors.InputError` with a one-line message naming the file, the column
 or row, and what was expected; the input file is only read.
 """
