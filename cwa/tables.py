@@ -79,7 +79,8 @@ def read_table(
     if head[:4] == b"PK\x03\x04" and path.suffix.lower() in WORKBOOK_ENGINES:
         return _read_workbook(path, rows, sheet_filter)
     if head[:8] == OLE2_MAGIC:
-        # Excel 97-2003 (.xls) is a compound file, not a zip: no reader kept up for it
+        # Excel 97-2003 (.xls) is a compound file, not a zip. Not read: xlrd would read
+        # it, but no maintained library writes one, so the tests could not build one.
         raise InputError(
             f"{path}: an Excel 97-2003 workbook (.xls); save it as .xlsx or CSV and give that"
         )
