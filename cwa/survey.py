@@ -317,13 +317,8 @@ def read_surveys(paths) -> pd.DataFrame:
         part = read_survey(p)
         for section, wire, year in part.groupby(["section", "wire", "year"], sort=False).groups:
             if (section, wire, year) in origin:
-                where = (
-                    ""
-                    if (section, wire) == ("all", "1")
-                    else f" (section {section!r}, wire {wire!r})"
-                )
                 raise InputError(
-                    f"{p}: the {year} campaign{where} is also in "
+                    f"{p}: the {year} campaign{_series_phrase(section, wire)} is also in "
                     f"{origin[section, wire, year]}; give each campaign in one file only"
                 )
             origin[section, wire, year] = p
@@ -343,25 +338,32 @@ def read_surveys(paths) -> pd.DataFrame:
     return out
 
 
+def _series_phrase(section, wire) -> str:
+    """How messages name a series: nothing for a file of one, else its section and wire."""
+    return "" if (section, wire) == ("all", "1") else f" (section {section!r}, wire {wire!r})"
+
+
+def _bin_lengths(series: pd.DataFrame) -> dict[int, float]:
+    """Each campaign's bin length [m]: the median step between its positions."""
+    lengths = {}
+    for year, g in series.groupby("year", sort=True):
+        steps = np.diff(np.sort(g["position_m"].to_numpy()))
+        steps = steps[steps > 0]
+        if steps.size:
+            lengths[year] = float(np.median(steps))
+    return lengths
+
+
 def _check_bin_length_across_files(out: pd.DataFrame, origin: dict[tuple, Path]) -> None:
     """Campaigns of one series in different files must have bins of one length."""
     for (section, wire), series in out.groupby(["section", "wire"], sort=False):
-        lengths = {}
-        for year, g in series.groupby("year", sort=True):
-            steps = np.diff(np.sort(g["position_m"].to_numpy()))
-            steps = steps[steps > 0]
-            if steps.size:
-                lengths[year] = float(np.median(steps))
+        lengths = _bin_lengths(series)
         if not lengths:
             continue
         first = next(iter(lengths))
         for year, step in lengths.items():
             if max(step, lengths[first]) > MAX_BIN_LENGTH_RATIO * min(step, lengths[first]):
-                where = (
-                    ""
-                    if (section, wire) == ("all", "1")
-                    else f" (section {section!r}, wire {wire!r})"
-                )
+                where = _series_phrase(section, wire)
                 raise InputError(
                     f"{origin[section, wire, year]}: the {year} campaign's bins{where} are "
                     f"{step:g} m long, those of {first} in {origin[section, wire, first]} "
@@ -399,9 +401,7 @@ def _check_thickness(path, raw, out, inverse, kinds) -> None:
         [out["section"], out["wire"], out["year"]], sort=False
     ):
         if not has.any():
-            where = (
-                "" if (section, wire) == ("all", "1") else f" (section {section!r}, wire {wire!r})"
-            )
+            where = _series_phrase(section, wire)
             rows = np.flatnonzero(
                 (out["section"] == section) & (out["wire"] == wire) & (out["year"] == year)
             )
@@ -426,14 +426,9 @@ def _check_thickness(path, raw, out, inverse, kinds) -> None:
 def _check_bin_length(path, out, column: str) -> None:
     low, high = PLAUSIBLE_BIN_LENGTH_M
     for (section, wire), series in out.groupby(["section", "wire"], sort=False):
-        where = "" if (section, wire) == ("all", "1") else f" (section {section!r}, wire {wire!r})"
-        lengths = {}
-        for year, g in series.groupby("year", sort=True):
-            steps = np.diff(np.sort(g["position_m"].to_numpy()))
-            steps = steps[steps > 0]
-            if steps.size == 0:
-                continue
-            step = lengths[year] = float(np.median(steps))
+        where = _series_phrase(section, wire)
+        lengths = _bin_lengths(series)
+        for year, step in lengths.items():
             if not low <= step <= high:
                 unit = "kilometres" if step < low else "millimetres or centimetres"
                 raise InputError(
