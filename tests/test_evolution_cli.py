@@ -165,9 +165,18 @@ def test_bad_input_exits_2_without_output(tiny, tmp_path, capsys, change, needle
     assert not out.exists()
 
 
-def test_survey_without_year_exits_2(tiny, tmp_path, capsys):
+def test_survey_without_year_starts_from_its_latest_campaign(tiny, tmp_path, capsys):
+    """Without --year the wire as last measured is the initial state, and the note says so."""
+    survey = tmp_path / "survey.csv"
+    rows = ["year,position_m,avg_thickness_mm,min_thickness_mm"]
+    for year, avg in ((2020, 11.8), (2022, 11.5), (2021, 11.6)):  # rows in any order
+        rows += [f"{year},{x:.1f},{avg},{avg - 0.1:.1f}" for x in np.arange(0.0, 20.5, 0.5)]
+    survey.write_text("\n".join(rows) + "\n")
     out = tmp_path / "evo"
-    argv = ["--config", str(tiny), *ARGS, "--survey", str(tiny), "--out", str(out)]
+    argv = ["--config", str(tiny), *ARGS, "--survey", str(survey), "--out", str(out)]
     code, _, err = _run(capsys, argv)
-    assert code == 2 and "--year" in err
-    assert not out.exists()
+    assert code == 0, err
+    assert f"--survey {survey}: campaign 2022, the latest" in err
+    profiles = pd.read_csv(out / "profiles.csv")
+    np.testing.assert_allclose(profiles[profiles["months"] == 0.0]["thickness_mm"], 11.5)
+    assert json.loads((out / "summary.json").read_text())["initial_state"]["year"] == 2022

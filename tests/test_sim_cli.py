@@ -289,3 +289,28 @@ def test_forces_file_may_not_overwrite_an_input(tiny, tmp_path, capsys):
         assert code == 2 and "inputs are never overwritten" in err, err
         assert len(err.strip().splitlines()) == 1
     assert survey.read_bytes() == before
+
+
+def test_wear_without_year_takes_the_latest_campaign(tiny, tmp_path, capsys):
+    """The wire as last measured is the default offset; the note and the JSON say which."""
+    survey = tmp_path / "survey.csv"
+    rows = ["year,position_m,avg_thickness_mm,min_thickness_mm"]
+    rows += [f"2021,{0.5 * k:.1f},11.5,11.4" for k in range(41)]
+    rows += [f"2020,{0.5 * k:.1f},11.9,11.8" for k in range(41)]
+    survey.write_text("\n".join(rows) + "\n")
+    args = ["--config", str(tiny), *TINY_ARGS, "--wear", str(survey)]
+    forces = {}
+    for label, extra in (
+        ("default", []),
+        ("2021", ["--year", "2021"]),
+        ("2020", ["--year", "2020"]),
+    ):
+        forces[label] = tmp_path / f"{label}.csv"
+        code, out, err = _run(capsys, [*args, *extra, "--out", str(forces[label]), "--json"])
+        assert code == 0, err
+        year = int(extra[1]) if extra else 2021
+        assert json.loads(out)["wear"] == {"survey": str(survey), "year": year}
+        assert (f"--wear {survey}: campaign 2021, the latest" in err) == (not extra)
+    default, latest, first = (pd.read_csv(forces[k])["contact_force_n"] for k in forces)
+    np.testing.assert_array_equal(default, latest)
+    assert (default - first).abs().max() > 1.0

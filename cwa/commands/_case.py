@@ -28,7 +28,12 @@ def add_survey_arguments(p, option: str, what: str) -> None:
     """The survey options: ``option`` (e.g. ``--wear``), ``--year``, ``--section``,
     ``--wire`` and ``--survey-offset-m``."""
     p.add_argument(option, type=Path, default=None, help=what)
-    p.add_argument("--year", type=int, default=None, help=f"survey campaign used with {option}")
+    p.add_argument(
+        "--year",
+        type=int,
+        default=None,
+        help=f"survey campaign used with {option} (default: the latest)",
+    )
     p.add_argument("--section", default=None, help="survey section (if it holds several)")
     p.add_argument("--wire", default=None, help="survey wire (if it holds several)")
     p.add_argument(
@@ -100,29 +105,35 @@ def survey_thickness_loss(
     wire: str | None,
     option: str = "--wear",
 ):
-    """The survey's thickness loss (nominal − average) as a contact offset, or None.
+    """The survey's thickness loss (nominal − average) as a contact offset, and its campaign.
 
     Parameters
     ----------
-    survey, year : the survey file and campaign (both or neither).
+    survey : the survey file, or None for no wear.
+    year : the campaign; None takes the latest one with an average thickness (the wire
+        as it is now).
     catenary : the line; its analysed section must be covered by the survey.
     survey_offset_m : model position of the survey's 0 m [m]; default the start of the
         analysed section (REFERENCE.md §5).
     section, wire : which series of the survey, when it holds several.
     option : the option naming the survey, for the messages.
+
+    Returns
+    -------
+    (ContactOffset, int) or (None, None) without a survey.
     """
     if survey is None:
         if year is not None:
             raise InputError(f"--year needs {option} SURVEY")
-        return None
-    if year is None:
-        raise InputError(f"{option} needs --year Y (the campaign to use)")
-    from cwa.sim.offsets import check_coverage, wear_offset_from_survey
+        return None, None
+    from cwa.sim.offsets import check_coverage, latest_campaign, wear_offset_from_survey
     from cwa.survey import read_survey
 
     offset_m = catenary.analysed_section_m[0] if survey_offset_m is None else survey_offset_m
     table = read_survey(survey)
     try:
+        if year is None:
+            year = latest_campaign(table, section, wire)
         loss = wear_offset_from_survey(
             table,
             year,
@@ -135,7 +146,12 @@ def survey_thickness_loss(
     except InputError as exc:
         # the checks know the table, not the file: name it, as every input error does
         raise InputError(f"{survey}: {exc}") from None
-    return loss
+    return loss, year
+
+
+def campaign_note(command: str, option: str, survey: Path, year: int) -> str:
+    """The line saying which campaign a survey option took when ``--year`` was not given."""
+    return f"cwa {command}: {option} {survey}: campaign {year}, the latest (--year chooses another)"
 
 
 HEIGHT_IRREGULARITY_LIMIT_MM = 500.0

@@ -23,6 +23,7 @@ from cwa.commands._case import (
     add_case_arguments,
     add_height_irregularity_arguments,
     add_survey_arguments,
+    campaign_note,
     height_irregularity,
     load_case,
     mesh_settings,
@@ -163,7 +164,7 @@ def run(args) -> int:
         threshold_mm=args.threshold_mm,
         stop_at_threshold=not args.continue_after_threshold,
     )
-    initial = survey_thickness_loss(
+    initial, year = survey_thickness_loss(
         args.survey,
         args.year,
         catenary,
@@ -172,6 +173,8 @@ def run(args) -> int:
         args.wire,
         option="--survey",
     )
+    if initial is not None and args.year is None and not args.quiet:
+        print(campaign_note("evolve", "--survey", args.survey, year), file=sys.stderr)
     irregularity, irregularity_info = _irregularity(args, catenary)
 
     from cwa.outputs import output_folder
@@ -229,7 +232,7 @@ def run(args) -> int:
             "end_months": float(last["months"]),
             "passes": float(last["passes"]),
             "initial_state": (
-                {"survey": str(args.survey), "year": args.year} if initial else "new wire"
+                {"survey": str(args.survey), "year": year} if initial else "new wire"
             ),
             "height_irregularity": irregularity_info,
             "worn_area_mm2": {

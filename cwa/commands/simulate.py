@@ -12,6 +12,7 @@ from pathlib import Path
 from cwa.commands._case import (
     add_case_arguments,
     add_survey_arguments,
+    campaign_note,
     load_case,
     read_height_irregularity,
     survey_thickness_loss,
@@ -123,9 +124,11 @@ def run(args) -> int:
     _finite_positive("contact-stiffness-n-per-m", args.contact_stiffness_n_per_m)
     preset, catenary, pantograph = load_case(args.preset, args.config)
     settings = _settings(args, preset)
-    wear = survey_thickness_loss(
+    wear, year = survey_thickness_loss(
         args.wear, args.year, catenary, args.survey_offset_m, args.section, args.wire
     )
+    if wear is not None and args.year is None:
+        print(campaign_note("simulate", "--wear", args.wear, year), file=sys.stderr)
     irregularity = read_height_irregularity(args.height_irregularity, catenary)
 
     from cwa.sim.run import simulate
@@ -145,6 +148,7 @@ def run(args) -> int:
         "pantograph": pantograph.name,
         "speed_kmh": settings.speed_kmh,
         "analysed_section_m": list(catenary.analysed_section_m),
+        "wear": None if wear is None else {"survey": str(args.wear), "year": year},
         **per_pan[0],
         "timing": result.timing,
         "solver": result.solver,

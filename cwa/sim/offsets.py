@@ -9,6 +9,42 @@ from cwa.errors import InputError
 from cwa.sim.model import ContactOffset
 
 
+def _one_series(survey: pd.DataFrame, section: str | None, wire: str | None) -> pd.DataFrame:
+    """The rows of the chosen section and wire; InputError when a choice is needed or wrong."""
+    df = survey
+    for column, chosen in (("section", section), ("wire", wire)):
+        present = df[column].unique().tolist()
+        if chosen is not None:
+            if chosen not in present:
+                raise InputError(f"the survey has no {column} {chosen!r}; it has {present}")
+            df = df[df[column] == chosen]
+        elif len(present) > 1:
+            raise InputError(
+                f"the survey holds several {column}s {present}; choose one with --{column}"
+            )
+    return df
+
+
+def latest_campaign(
+    survey: pd.DataFrame, section: str | None = None, wire: str | None = None
+) -> int:
+    """The latest campaign with an average thickness in the chosen series.
+
+    The wire as it is now is the usual starting point of a simulation or an evolution,
+    so it is the campaign used when none is named.
+
+    Raises
+    ------
+    InputError
+        No campaign of the series has an average thickness, or a section or wire must be
+        chosen (as :func:`wear_offset_from_survey`).
+    """
+    df = _one_series(survey, section, wire).dropna(subset=["avg_thickness_mm"])
+    if df.empty:
+        raise InputError("the survey has no campaign with an average thickness")
+    return int(df["year"].max())
+
+
 def wear_offset_from_survey(
     survey: pd.DataFrame,
     year: int,
@@ -22,7 +58,7 @@ def wear_offset_from_survey(
     Parameters
     ----------
     survey : tidy survey table (:func:`cwa.survey.read_survey`).
-    year : campaign to use.
+    year : campaign to use (:func:`latest_campaign` gives the wire as it is now).
     nominal_thickness_mm : thickness of the new wire [mm].
     survey_offset_m : model position of the survey's 0 m [m].
     section, wire : which series, needed only when the survey holds several.
@@ -36,16 +72,7 @@ def wear_offset_from_survey(
     if df.empty:
         years = sorted(survey["year"].unique().tolist())
         raise InputError(f"the survey has no campaign {year}; it has {years}")
-    for column, chosen in (("section", section), ("wire", wire)):
-        present = df[column].unique().tolist()
-        if chosen is not None:
-            if chosen not in present:
-                raise InputError(f"the survey has no {column} {chosen!r}; it has {present}")
-            df = df[df[column] == chosen]
-        elif len(present) > 1:
-            raise InputError(
-                f"the survey holds several {column}s {present}; choose one with --{column}"
-            )
+    df = _one_series(df, section, wire)
     df = df.dropna(subset=["avg_thickness_mm"]).sort_values("position_m")
     if len(df) < 2:
         raise InputError(f"campaign {year} has fewer than two bins with an average thickness")
