@@ -22,7 +22,7 @@ HELP = "Write the yearly report (report.html and report.pdf) of a thickness surv
 
 def add_arguments(p) -> None:
     from cwa.commands._case import add_height_irregularity_arguments
-    from cwa.report.content import DEFAULT_MAX_FIGURE_SERIES
+    from cwa.report.limits import DEFAULT_MAX_FIGURE_SERIES
 
     add_survey_files_argument(p)
     p.add_argument(

@@ -38,16 +38,13 @@ from cwa.report.growth import (
     growth_sentences,
     structural_bands,
 )
+from cwa.report.limits import (
+    DEFAULT_MAX_FIGURE_SERIES,
+    MAX_EMERGING_SENTENCES,
+    MAX_IRREGULARITY_ROWS,
+    MAX_MULTIPLES,
+)
 from cwa.report.model_section import model_section
-
-#: Series (section, wire) that get figures; the others appear in the tables only.
-DEFAULT_MAX_FIGURE_SERIES = 6
-#: Irregularities drawn as small multiples per report (those needing action first).
-MAX_MULTIPLES = 48
-#: Rows of the full irregularity table; the action summary is never cut.
-MAX_IRREGULARITY_ROWS = 400
-#: Emerging wavelet components described in words per series and kind.
-MAX_EMERGING_SENTENCES = 3
 
 
 def _count(n: int, one: str, many: str) -> str:
