@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 import sys
 import time
 from pathlib import Path
@@ -16,6 +15,7 @@ from cwa.commands._offsets import (
     parse_campaign_offsets,
 )
 from cwa.commands._surveys import add_survey_files_argument, survey_label, survey_stem
+from cwa.commands._workers import add_workers_argument, checked_workers
 from cwa.errors import InputError
 
 HELP = "Analyse a thickness survey: statistics, wear rates, spectra, irregularities."
@@ -71,12 +71,7 @@ def add_arguments(p) -> None:
         help=f"draw figures for the first N series (default "
         f"{DEFAULT_MAX_FIGURE_SERIES}; 0 for none)",
     )
-    p.add_argument(
-        "--workers",
-        type=int,
-        default=min(2, os.cpu_count() or 1),
-        help="processes analysing series in parallel (default: up to 2)",
-    )
+    add_workers_argument(p, "analysing series")
     add_campaign_offset_argument(p)
     add_max_shift_argument(p)
     p.add_argument("--quiet", action="store_true", help="no summary on the terminal")
@@ -140,6 +135,7 @@ def run(args) -> int:
     from cwa.survey import read_surveys
 
     t0 = time.perf_counter()
+    workers = checked_workers(args.workers)
     settings = analysis_settings_from_args(args)
     out_dir = args.out or Path("reports") / survey_stem(args.survey)
     check_writable(out_dir, args.survey)
@@ -157,7 +153,7 @@ def run(args) -> int:
             survey,
             settings,
             progress=progress.update if progress else None,
-            workers=max(1, args.workers),
+            workers=workers,
             keep_scalograms=args.figures,
         )
     except InputError as exc:

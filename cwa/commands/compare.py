@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import sys
 from pathlib import Path
 
@@ -40,6 +39,7 @@ from cwa.commands._offsets import (
 )
 from cwa.commands._progress import simulation_progress
 from cwa.commands._surveys import add_survey_files_argument, survey_label
+from cwa.commands._workers import add_workers_argument, checked_workers
 from cwa.errors import InputError
 
 HELP = "Compare the wear model with a survey: error, failures, missing effects, error ladder."
@@ -110,12 +110,7 @@ def add_arguments(p) -> None:
         "--output-spacing-m", type=float, default=0.05, help="travel between samples [m]"
     )
     p.add_argument("--element-length-m", type=float, default=None, help="largest element [m]")
-    p.add_argument(
-        "--workers",
-        type=int,
-        default=min(2, os.cpu_count() or 1),
-        help="processes running the simulations in parallel",
-    )
+    add_workers_argument(p, "running the simulations")
     add_campaign_offset_argument(p)
     p.add_argument(
         "--reference-year",
@@ -243,8 +238,7 @@ def run(args) -> int:
     offset_uncertainty_m = offset_uncertainty_from_args(args)
     if args.current_a is not None and not (math.isfinite(args.current_a) and args.current_a >= 0):
         raise InputError(f"--current-a: the current must be >= 0 A, got {args.current_a:g}")
-    if not isinstance(args.workers, int) or args.workers < 1:
-        raise InputError(f"--workers: must be a positive integer, got {args.workers}")
+    checked_workers(args.workers)
     for name in ("output_spacing_m", "element_length_m"):
         value = getattr(args, name)
         if value is not None and not (math.isfinite(value) and value > 0):

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import sys
 import time
 import warnings
@@ -31,6 +30,7 @@ from cwa.commands._case import (
     traffic_speeds,
 )
 from cwa.commands._progress import simulation_progress
+from cwa.commands._workers import add_workers_argument, checked_workers
 from cwa.errors import InputError
 from cwa.outputs import CSV_FLOAT_FORMAT
 
@@ -91,12 +91,7 @@ def add_arguments(p) -> None:
     p.add_argument(
         "--format", choices=_FORMATS, default="csv", help="tables as CSV (default) or Parquet"
     )
-    p.add_argument(
-        "--workers",
-        type=int,
-        default=min(2, os.cpu_count() or 1),
-        help="processes running the speeds of an interval in parallel",
-    )
+    add_workers_argument(p, "running the speeds of an interval")
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument(
         "--quiet", action="store_true", help="no progress, warnings or summary on the terminal"
@@ -133,8 +128,7 @@ def run(args) -> int:
 
     if not (math.isfinite(args.current_a) and args.current_a >= 0):
         raise InputError(f"--current-a: the current must be >= 0 A, got {args.current_a:g}")
-    if not isinstance(args.workers, int) or args.workers < 1:
-        raise InputError(f"--workers: must be a positive integer, got {args.workers}")
+    checked_workers(args.workers)
     monthly = passes_per_month(args.passes_per_day, args.passes_per_year)
     # checked here, before any output: an interval longer than the horizon is an error
     interval_ends_months(args.interval_months, args.months)

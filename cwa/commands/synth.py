@@ -12,13 +12,13 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import sys
 import time
 from pathlib import Path
 
 from cwa.commands._case import add_case_arguments, load_case, mesh_settings
 from cwa.commands._progress import simulation_progress
+from cwa.commands._workers import add_workers_argument, checked_workers
 from cwa.errors import InputError
 
 HELP = "Generate a synthetic thickness survey (with its truth) from a truth model."
@@ -101,12 +101,7 @@ def add_arguments(p) -> None:
         "--output-spacing-m", type=float, default=0.05, help="travel between samples [m]"
     )
     p.add_argument("--element-length-m", type=float, default=None, help="largest element [m]")
-    p.add_argument(
-        "--workers",
-        type=int,
-        default=min(2, os.cpu_count() or 1),
-        help="processes running the speeds of a year in parallel",
-    )
+    add_workers_argument(p, "running the speeds of a year")
     p.add_argument("--quiet", action="store_true", help="no summary on the terminal")
     p.add_argument("--out", type=Path, required=True, help="survey file (.csv or .parquet)")
 
@@ -137,8 +132,7 @@ def run(args) -> int:
         raise InputError(f"--out {out}: the survey file must end in .csv or .parquet")
     if not out.parent.is_dir():
         raise InputError(f"--out {out}: the folder {out.parent} does not exist")
-    if not isinstance(args.workers, int) or args.workers < 1:
-        raise InputError(f"--workers: must be a positive integer, got {args.workers}")
+    checked_workers(args.workers)
     if args.years < 1:
         raise InputError(f"--years: must be at least 1, got {args.years}")
     if args.current_a is not None and not (math.isfinite(args.current_a) and args.current_a >= 0):
