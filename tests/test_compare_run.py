@@ -730,3 +730,26 @@ def test_given_campaign_offsets_skip_the_alignment_check_and_set_their_floor(tmp
     estimated = compare_survey(align_survey(survey)[0], case, ["mechanical"], candidates=[])
     assert estimated.alignment_check_m
     assert estimated.noise.total_mm > result.noise.total_mm
+
+
+def test_the_report_lists_the_failures_in_the_order_of_the_diagnosis(comparison, tmp_path):
+    """Largest |mean residual| × length first, as diagnosis.json and the summary: a narrow
+    spike (high peak, small mean) does not jump ahead of a long stretch."""
+    from cwa.compare.locations import structure_positions
+    from cwa.compare.residuals import ResidualSegment
+    from cwa.report.model_section import model_section
+
+    def stretch(start_m, length_m, mean_mm, peak_mm):
+        return ResidualSegment(start_m, start_m + length_m, start_m, mean_mm, peak_mm, "other")
+
+    failures = [  # sizes 0.4, 0.15 and 0.1 mm·m; peaks 0.21, 0.16 and 0.30 mm
+        stretch(30.0, 2.0, 0.20, 0.21),
+        stretch(36.0, 1.0, -0.15, -0.16),
+        stretch(24.0, 1.0, 0.10, 0.30),
+    ]
+    shown = dataclasses.replace(comparison, failures=failures)
+    structure = structure_positions(tiny_case(tmp_path).catenary, 20.5)
+    section = model_section(shown, structure)
+    table = next(b for b in section.blocks if getattr(b, "key", None) == "failures")
+    assert [row[0] for row in table.rows] == ["30.0", "36.0", "24.0"]
+    assert [row[3] for row in table.rows] == ["+0.210", "-0.160", "+0.300"]

@@ -8,6 +8,7 @@ from __future__ import annotations
 import hashlib
 import json
 import re
+from html import escape
 from importlib import metadata
 
 import numpy as np
@@ -19,6 +20,7 @@ from cwa.cli import main
 from cwa.example_data import PlantedIrregularity, make_example_survey
 from cwa.report.content import ranked_actions
 from cwa.report.growth import band_growth, growth_sentences, structural_bands
+from cwa.report.model_section import FIGURE_CAPTIONS
 from cwa.survey import read_survey
 
 GEOMETRY = ["--span-m", "60", "--dropper-spacing-m", "5.5"]
@@ -231,6 +233,17 @@ def test_report_with_the_model_comparison(survey_csv, tmp_path):
     assert "Error ladder: held-out RMSE" in html and "Effects not in the model" in html
     assert "diagnosis.json" not in html
     assert "Model comparison (--preset dutch-1.5kv" in html
+    # every failure row holds a stretch whose peak is at least as far from zero as its
+    # mean, and of its sign (the order is tested in test_compare_run.py, where it matters)
+    table = html[html.index('<table id="failures"') :]
+    table = table[: table.index("</table>")]
+    rows = [
+        [float(c) for c in re.findall(r'<td class="num">([^<]+)</td>', row)[:4]]
+        for row in re.findall(r"<tr>(.*?)</tr>", table[table.index("<tbody>") :])
+    ]
+    assert rows and all(p * m > 0 and abs(p) >= abs(m) and b > a for a, b, m, p in rows)
+    for caption in FIGURE_CAPTIONS.values():
+        assert f"<figcaption>{escape(caption)}</figcaption>" in html
 
 
 def test_a_misplaced_campaign_is_cautioned_above_the_actions(survey_csv, tmp_path):

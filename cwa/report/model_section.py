@@ -4,6 +4,28 @@ from __future__ import annotations
 
 from cwa.report.document import DASH, FigureBlock, Paragraph, Section, Table, fmt_fixed
 
+#: Failure stretches listed in the report; diagnosis.json holds them all.
+MAX_FAILURE_ROWS = 15
+
+#: Captions of the comparison's figures (:func:`cwa.report.compare_figures.compare_figures`).
+FIGURE_CAPTIONS = {
+    "residual_along_line": (
+        "Held-out residual (measured − predicted loss) along the line, over the supports, "
+        "droppers and midspans; grey band: ± the noise floor; shaded: the stretches where "
+        "the model fails."
+    ),
+    "error_ladder": (
+        "Error ladder: held-out RMSE (± 2 bootstrap SE) of the model as effects are added, "
+        "and of each candidate added alone (in brackets; green: significant), against the "
+        "noise floor (dashed)."
+    ),
+    "candidate_evidence": (
+        "The held-out residual (grey) against what each of the three best candidates adds "
+        "to the prediction (green: significant): a candidate that explains the failures "
+        "follows the residual, adding loss where it is positive."
+    ),
+}
+
 
 def model_section(comparison, structure) -> Section:
     """Model against the surveys: error ladder, candidate effects, failures, residual map."""
@@ -52,19 +74,34 @@ def model_section(comparison, structure) -> Section:
             ],
         )
     )
-    failures = sorted(comparison.failures, key=lambda g: -abs(g.peak_residual_mm))
+    # the order of diagnosis.json and the summary above: |mean residual| × length
+    failures = comparison.failures
     sec.blocks.append(
         Table(
             "failures",
             "Where the model fails: stretches whose residual (measured − predicted) is "
-            f"significant against the noise floor ({len(failures)}; the 15 largest)",
-            ["from [m]", "to [m]", "residual [mm]", "location class"],
+            f"significant against the noise floor ({len(failures)}"
+            f"{'' if len(failures) <= MAX_FAILURE_ROWS else f'; the {MAX_FAILURE_ROWS} largest'}"
+            ", largest |mean residual| × length first)",
             [
-                [f"{g.start_m:.1f}", f"{g.end_m:.1f}", f"{g.residual_mm:+.3f}", g.location_class]
-                for g in failures[:15]
+                "from [m]",
+                "to [m]",
+                "mean residual [mm]",
+                "peak residual [mm]",
+                "location class",
+            ],
+            [
+                [
+                    f"{g.start_m:.1f}",
+                    f"{g.end_m:.1f}",
+                    f"{g.residual_mm:+.3f}",
+                    f"{g.peak_residual_mm:+.3f}",
+                    g.location_class,
+                ]
+                for g in failures[:MAX_FAILURE_ROWS]
             ],
         )
     )
     for key, figure in compare_figures(comparison, structure).items():
-        sec.blocks.append(FigureBlock(f"model-{key}", figure, key.replace("_", " ")))
+        sec.blocks.append(FigureBlock(f"model-{key}", figure, FIGURE_CAPTIONS[key]))
     return sec

@@ -84,8 +84,13 @@ class _TextPages:
     def gap(self, inches: float) -> None:
         self.y -= inches
 
+    def _paragraph_height(self, text: str, size: float, bold: bool) -> float:
+        """Height [in] :meth:`paragraph` takes for ``text``."""
+        chars = int(self.width * 72 / (size * (BOLD_CHAR_EM if bold else CHAR_EM)))
+        n_lines = len(textwrap.wrap(text, chars, break_on_hyphens=False)) or 1
+        return n_lines * size * LINE_SPACING / 72 + 0.4 * size / 72
+
     def table(self, t: Table) -> None:
-        self.paragraph(t.caption, TEXT_FONT_PT, weight="bold")
         rows = t.rows or [["none"] + [""] * (len(t.columns) - 1)]
         bold = BOLD_CHAR_EM / CHAR_EM
         # Each column as wide as its longest cell and its header's longest word (headers
@@ -126,6 +131,13 @@ class _TextPages:
             )
             self.y -= 0.03
 
+        # keep the caption with the header and the first rows: a caption alone at the foot
+        # of a page reads as belonging to nothing
+        self._room(
+            self._paragraph_height(t.caption, TEXT_FONT_PT, bold=True)
+            + row_h * (n_head + 1 + min(len(rows), 3))
+        )
+        self.paragraph(t.caption, TEXT_FONT_PT, weight="bold")
         draw_header()
         for row in rows:
             if self.y - row_h < MARGIN_IN + 0.3:
