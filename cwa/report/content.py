@@ -382,9 +382,10 @@ def _why_section(findings, with_figures, settings) -> Section:
                     FigureBlock(
                         f"bands-{kind}-{key}",
                         rfig.band_power_trend(f, kind, years, powers),
-                        "Power spectral density integrated over the band of each feature "
-                        f"(wavelengths within ±{DEFAULT_LABEL_REL_TOL:.0%} of its length) per "
-                        "campaign.",
+                        f"Power of the structural bands of the {fig_mod.KIND_LABEL[kind]} "
+                        "per campaign: the power spectral density (AR or Welch, as the band "
+                        "table says) integrated over the band of each feature (wavelengths "
+                        f"within ±{DEFAULT_LABEL_REL_TOL:.0%} of its length).",
                     )
                 )
         for kind in f.kinds:
@@ -442,8 +443,9 @@ def _why_section(findings, with_figures, settings) -> Section:
                         f"scalogram-{kind}-{key}",
                         fig_mod.scalograms(f, kind),
                         f"Morlet scalograms of the {fig_mod.KIND_LABEL[kind]}: white contour "
-                        f"{SIGNIFICANCE_LEVEL:.0%} significant against AR(1) red noise; hatched: "
-                        "cone of influence.",
+                        f"{SIGNIFICANCE_LEVEL:.0%} significant against AR(1) red noise; greyed "
+                        "out: the cone of influence, where the ends of the line distort the "
+                        "power.",
                     )
                 )
     return sec
