@@ -261,7 +261,8 @@ def test_outside_the_fitted_range_warns_naming_the_range():
     slow_strips = Pantograph(
         (7.12, 6.0, 5.8), (9430.0, 14100.0, 0.1), (0.0, 0.0, 70.0), 90.0, n_strips=2
     )
-    with pytest.warns(ExtrapolationWarning, match="60–90 N"):
+    # 90 N over two strips: 45 N at each strip contact, the quantity the rig range is of
+    with pytest.warns(ExtrapolationWarning, match="static force per strip contact 45 N .*60–90 N"):
         evolve_wear(
             TINY_CATENARY,
             slow_strips,

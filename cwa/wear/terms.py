@@ -463,7 +463,7 @@ def check_fitted_range(
         force = _as_float_array("static_force_n", static_force_n)
         if np.any(force <= 0):
             raise InputError(f"static_force_n must be > 0 N, got {force.min():g}")
-        _warn_outside("static force", force, FITTED_STATIC_FORCE_N, "N")
+        _warn_outside("static force per strip contact", force, FITTED_STATIC_FORCE_N, "N")
     if current_per_strip_a is not None:
         current = _as_float_array("current_per_strip_a", current_per_strip_a)
         if np.any(current < 0):
