@@ -17,7 +17,7 @@ def add_workers_argument(p, what: str) -> None:
         "--workers",
         type=int,
         default=DEFAULT_WORKERS,
-        help=f"processes {what} in parallel (default {DEFAULT_WORKERS}: up to 2, the cores)",
+        help=f"processes {what} in parallel (default {DEFAULT_WORKERS}: the cores, at most 2)",
     )
 
 

@@ -12,3 +12,5 @@ MAX_MULTIPLES = 48
 MAX_IRREGULARITY_ROWS = 400
 #: Emerging wavelet components described in words per series and kind.
 MAX_EMERGING_SENTENCES = 3
+#: Stretches where the model fails listed in the report; diagnosis.json holds them all.
+MAX_FAILURE_ROWS = 15

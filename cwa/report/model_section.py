@@ -3,9 +3,7 @@
 from __future__ import annotations
 
 from cwa.report.document import DASH, FigureBlock, Paragraph, Section, Table, fmt_fixed
-
-#: Failure stretches listed in the report; diagnosis.json holds them all.
-MAX_FAILURE_ROWS = 15
+from cwa.report.limits import MAX_FAILURE_ROWS
 
 #: Captions of the comparison's figures (:func:`cwa.report.compare_figures.compare_figures`).
 FIGURE_CAPTIONS = {
