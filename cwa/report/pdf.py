@@ -74,10 +74,13 @@ class _TextPages:
         self._put(MARGIN_IN, text, size, **kw)
         self.y -= h
 
+    def _wrapped(self, text: str, size: float, bold: bool) -> list[str]:
+        """The lines :meth:`paragraph` sets ``text`` in."""
+        chars = int(self.width * 72 / (size * (BOLD_CHAR_EM if bold else CHAR_EM)))
+        return textwrap.wrap(text, chars, break_on_hyphens=False) or [""]
+
     def paragraph(self, text: str, size: float = TEXT_FONT_PT, **kw) -> None:
-        em = BOLD_CHAR_EM if kw.get("weight") == "bold" else CHAR_EM
-        chars = int(self.width * 72 / (size * em))
-        for line in textwrap.wrap(text, chars, break_on_hyphens=False) or [""]:
+        for line in self._wrapped(text, size, kw.get("weight") == "bold"):
             self.line(line, size, **kw)
         self.y -= 0.4 * size / 72
 
@@ -86,8 +89,7 @@ class _TextPages:
 
     def _paragraph_height(self, text: str, size: float, bold: bool) -> float:
         """Height [in] :meth:`paragraph` takes for ``text``."""
-        chars = int(self.width * 72 / (size * (BOLD_CHAR_EM if bold else CHAR_EM)))
-        n_lines = len(textwrap.wrap(text, chars, break_on_hyphens=False)) or 1
+        n_lines = len(self._wrapped(text, size, bold))
         return n_lines * size * LINE_SPACING / 72 + 0.4 * size / 72
 
     def table(self, t: Table) -> None:
