@@ -98,14 +98,11 @@ COLUMN_UNITS: dict[str, tuple[str, ...]] = {
 }
 
 
-def _canonical(raw: str) -> tuple[str | None, str | None]:
-    """The survey column a header names, and the unit it states (:mod:`cwa.headers`)."""
-    return canonical_header(raw, COLUMN_ALIASES, COLUMN_UNITS)
-
-
 def _has_position_column(columns: list[str]) -> bool:
     """Whether a workbook sheet with these headers holds survey rows (not notes)."""
-    return any(_canonical(c)[0] == "position_m" for c in columns)
+    return any(
+        canonical_header(c, COLUMN_ALIASES, COLUMN_UNITS)[0] == "position_m" for c in columns
+    )
 
 
 def _sheets_are_years(raw: pd.DataFrame) -> bool:
