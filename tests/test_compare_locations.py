@@ -1,10 +1,13 @@
 """Catenary structure in survey coordinates and location classes (REFERENCE.md §5)."""
 
+import re
+
 import numpy as np
 import pytest
 
 from cwa.compare.locations import (
     distance_to_nearest_m,
+    model_position_m,
     structure_positions,
     survey_location_classes,
 )
@@ -45,6 +48,24 @@ def test_survey_outside_the_simulated_line_is_refused():
     catenary = get_preset("dutch-1.5kv").catenary
     with pytest.raises(InputError, match="outside the simulated line"):
         survey_location_classes([0.0, 800.0], catenary)
+
+
+def test_a_survey_off_the_line_is_told_an_offset_that_places_it():
+    # A survey in line chainage (45 000 m …), and one that would end past the line's
+    # end: the offset the message names must place it on the line.
+    catenary = get_preset("dutch-1.5kv").catenary
+    for first, last, at in ((45_000.0, 45_599.5, 120.0), (-10.0, 750.0, 80.0)):
+        x = np.arange(first, last + 0.25, 0.5)
+        with pytest.raises(InputError, match="--survey-offset-m") as caught:
+            model_position_m(x, catenary)
+        offset = float(re.search(r"--survey-offset-m (-?[\d.]+) puts", str(caught.value))[1])
+        assert model_position_m(x, catenary, offset)[0] == pytest.approx(at)
+
+
+def test_a_survey_longer_than_the_line_is_told_so():
+    catenary = get_preset("dutch-1.5kv").catenary
+    with pytest.raises(InputError, match="spans 900.0 m, more than the simulated line"):
+        model_position_m(np.arange(0.0, 900.25, 0.5), catenary)
 
 
 def test_distance_to_nearest():

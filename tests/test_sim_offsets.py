@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -33,3 +34,30 @@ def test_gap_is_counted_as_missing_bins():
     y = np.concatenate([np.arange(0.0, 50.0, 0.5), np.arange(52.5, 100.0, 0.5)])
     with pytest.raises(InputError, match="misses 2.5 m after 49.5 m"):
         check_coverage(ContactOffset(y, np.ones_like(y)), (0.0, 99.5))
+
+
+def _suggested_offset(message: str) -> float:
+    return float(re.search(r"--survey-offset-m (-?[\d.]+) puts", message).group(1))
+
+
+def test_a_survey_in_line_chainage_is_told_the_offset_that_places_it():
+    # Real surveys count positions along the line (45 000 m …): with the default offset
+    # they miss the model. The offset the message names must put the first bin at the
+    # section's start and the survey over the section.
+    survey = read_survey(EXAMPLE)
+    survey["position_m"] += 45_000.0
+    far = wear_offset_from_survey(survey, 2024, 12.0, 120.0)
+    with pytest.raises(InputError, match="--survey-offset-m") as caught:
+        check_coverage(far, (120.0, 720.0), survey_offset_m=120.0)
+    placed_at = _suggested_offset(str(caught.value))
+    placed = wear_offset_from_survey(survey, 2024, 12.0, placed_at)
+    check_coverage(placed, (120.0, 720.0), survey_offset_m=placed_at)
+    assert placed.position_m[0] == pytest.approx(120.0)
+
+
+def test_a_survey_shorter_than_the_section_is_told_so():
+    survey = read_survey(EXAMPLE)
+    short = survey[survey["position_m"] < 300.0]
+    offset = wear_offset_from_survey(short, 2024, 12.0, 120.0)
+    with pytest.raises(InputError, match="spans 299.5 m, less than the section"):
+        check_coverage(offset, (120.0, 720.0), survey_offset_m=120.0)

@@ -77,10 +77,38 @@ def model_position_m(
     if x.size and (x.min() < 0.0 or x.max() > catenary.length_m):
         raise InputError(
             f"the survey covers model positions {x.min():.1f}–{x.max():.1f} m, outside the "
-            f"simulated line 0–{catenary.length_m:.1f} m of {catenary.name}; check "
-            "--survey-offset-m"
+            f"simulated line 0–{catenary.length_m:.1f} m of {catenary.name}; "
+            + _placement_hint(x - _offset(catenary, survey_offset_m), catenary)
         )
     return x
+
+
+def _placement_hint(position_m: np.ndarray, catenary: Catenary) -> str:
+    """What ``--survey-offset-m`` would place survey positions ``position_m`` on the line.
+
+    A survey in line chainage (45 000 m …) lands far off the model by default; the
+    hint puts its first bin where a survey starting at 0 m goes by default, the start
+    of the analysed section, or as near as the line's end allows.
+    """
+    first, last = float(position_m.min()), float(position_m.max())
+    if last - first > catenary.length_m:
+        return (
+            f"the survey spans {last - first:.1f} m, more than the simulated line; give a "
+            "line of more spans (--config) or a shorter stretch of the survey"
+        )
+    start = catenary.analysed_section_m[0]
+    offset = min(start - first, catenary.length_m - last)
+    where = (
+        "the start of the analysed section"
+        if offset == start - first
+        else "its last bin at the line's end"
+    )
+    return (
+        # positional: a chainage of 1 000 km is not written 1e+06
+        f"--survey-offset-m {np.format_float_positional(round(offset, 3), trim='-')} puts "
+        "its first bin at model position "
+        f"{first + offset:.1f} m ({where})"
+    )
 
 
 def structure_positions(

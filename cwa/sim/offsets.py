@@ -82,7 +82,10 @@ def wear_offset_from_survey(
 
 
 def check_coverage(
-    offset: ContactOffset, section_m: tuple[float, float], max_gap_m: float = 2.0
+    offset: ContactOffset,
+    section_m: tuple[float, float],
+    max_gap_m: float = 2.0,
+    survey_offset_m: float | None = None,
 ) -> None:
     """Raise InputError unless the offset's samples cover the section without long gaps.
 
@@ -94,13 +97,26 @@ def check_coverage(
         samples (their distance less one bin, as the analysis counts gaps it may bridge),
         and the distance from the section ends to the first/last sample. Inside such a
         gap the offset is interpolated linearly.
+    survey_offset_m : the model position of the survey's 0 m that placed it [m]; given,
+        a survey that misses the section is told the ``--survey-offset-m`` that would
+        place its first bin at the section's start (a survey in line chainage, say).
     """
     start, end = section_m
     x = offset.position_m
     if x[0] > start + max_gap_m or x[-1] < end - max_gap_m:
+        hint = "adjust --survey-offset-m"
+        if x[-1] - x[0] < end - start - 2.0 * max_gap_m:
+            hint = f"the survey spans {x[-1] - x[0]:.1f} m, less than the section"
+        elif survey_offset_m is not None:
+            placed = survey_offset_m + start - x[0]
+            # positional: a chainage of 1 000 km is not written 1e+06
+            hint = (
+                f"--survey-offset-m {np.format_float_positional(round(placed, 3), trim='-')} "
+                "puts its first bin at the section's start"
+            )
         raise InputError(
             f"the wear survey covers {x[0]:.1f}–{x[-1]:.1f} m of the model but the analysed "
-            f"section is {start:.1f}–{end:.1f} m; adjust --survey-offset-m"
+            f"section is {start:.1f}–{end:.1f} m; {hint}"
         )
     inside = x[(x >= start) & (x <= end)]
     if inside.size > 2:
