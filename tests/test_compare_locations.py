@@ -1,5 +1,6 @@
 """Catenary structure in survey coordinates and location classes (REFERENCE.md §5)."""
 
+import dataclasses
 import re
 
 import numpy as np
@@ -62,10 +63,23 @@ def test_a_survey_off_the_line_is_told_an_offset_that_places_it():
         assert model_position_m(x, catenary, offset)[0] == pytest.approx(at)
 
 
-def test_a_survey_longer_than_the_line_is_told_so():
+def test_a_survey_longer_than_the_line_is_told_a_line_that_holds_it():
     catenary = get_preset("dutch-1.5kv").catenary
-    with pytest.raises(InputError, match="spans 900.0 m, more than the simulated line"):
-        model_position_m(np.arange(0.0, 900.25, 0.5), catenary)
+    x = np.arange(0.0, 900.25, 0.5)
+    with pytest.raises(InputError, match="spans 900.0 m, more than the simulated line") as caught:
+        model_position_m(x, catenary)
+    found = re.search(r"n_spans = (\d+) and analysed_spans = \[(\d+), (\d+)\]", str(caught.value))
+    longer = dataclasses.replace(
+        catenary, n_spans=int(found[1]), analysed_spans=(int(found[2]), int(found[3]))
+    )
+    # the lead-in and lead-out spans stay; the analysed section holds the survey
+    assert longer.analysed_spans[0] == catenary.analysed_spans[0]
+    assert (
+        longer.n_spans - longer.analysed_spans[1] == catenary.n_spans - catenary.analysed_spans[1]
+    )
+    start, end = longer.analysed_section_m
+    assert end - start >= 900.0
+    assert model_position_m(x, longer)[-1] <= end
 
 
 def test_distance_to_nearest():

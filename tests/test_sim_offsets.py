@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import re
 from pathlib import Path
 
@@ -10,6 +11,7 @@ import pytest
 
 from cwa.errors import InputError
 from cwa.sim.offsets import check_coverage, wear_offset_from_survey
+from cwa.sim.presets import get_preset
 from cwa.survey import read_survey
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "data" / "example" / "thickness.csv"
@@ -55,9 +57,20 @@ def test_a_survey_in_line_chainage_is_told_the_offset_that_places_it():
     assert placed.position_m[0] == pytest.approx(120.0)
 
 
-def test_a_survey_shorter_than_the_section_is_told_so():
+def test_a_survey_shorter_than_the_section_is_told_a_section_it_covers():
+    catenary = get_preset("dutch-1.5kv").catenary
     survey = read_survey(EXAMPLE)
     short = survey[survey["position_m"] < 300.0]
     offset = wear_offset_from_survey(short, 2024, 12.0, 120.0)
-    with pytest.raises(InputError, match="spans 299.5 m, less than the section"):
-        check_coverage(offset, (120.0, 720.0), survey_offset_m=120.0)
+    with pytest.raises(InputError, match="spans 299.5 m, less than the section") as caught:
+        check_coverage(
+            offset, catenary.analysed_section_m, survey_offset_m=120.0, catenary=catenary
+        )
+    found = re.search(r"n_spans = (\d+) and analysed_spans = \[(\d+), (\d+)\]", str(caught.value))
+    shorter = dataclasses.replace(
+        catenary, n_spans=int(found[1]), analysed_spans=(int(found[2]), int(found[3]))
+    )
+    check_coverage(offset, shorter.analysed_section_m, catenary=shorter)
+    # five of the survey's 60 m spans (299.5 m, a bin short of 300 m, within the 2 m
+    # a gap may have at either end)
+    assert shorter.analysed_section_m == (120.0, 420.0)

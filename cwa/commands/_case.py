@@ -142,7 +142,9 @@ def survey_thickness_loss(
             section=section,
             wire=wire,
         )
-        check_coverage(loss, catenary.analysed_section_m, survey_offset_m=offset_m)
+        check_coverage(
+            loss, catenary.analysed_section_m, survey_offset_m=offset_m, catenary=catenary
+        )
     except InputError as exc:
         # the checks know the table, not the file: name it, as every input error does
         raise InputError(f"{survey}: {exc}") from None

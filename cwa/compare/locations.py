@@ -10,12 +10,14 @@ a support, ``midspan`` within ±1 m of midspan, ``dropper`` within ±0.5 m of a 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from cwa.errors import InputError
 from cwa.sim.model import Catenary
+from cwa.sim.offsets import spans_hint
 from cwa.wear.locations import LOCATION_CLASSES, distance_to_nearest_m, location_classes
 
 __all__ = [
@@ -92,9 +94,10 @@ def _placement_hint(position_m: np.ndarray, catenary: Catenary) -> str:
     """
     first, last = float(position_m.min()), float(position_m.max())
     if last - first > catenary.length_m:
+        spans = math.ceil((last - first) / catenary.span_m - 1e-9)
         return (
-            f"the survey spans {last - first:.1f} m, more than the simulated line; give a "
-            "line of more spans (--config) or a shorter stretch of the survey"
+            f"the survey spans {last - first:.1f} m, more than the simulated line; "
+            f"{spans_hint(spans, catenary)} makes a line that holds it"
         )
     start = catenary.analysed_section_m[0]
     offset = min(start - first, catenary.length_m - last)

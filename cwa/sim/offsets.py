@@ -2,11 +2,28 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pandas as pd
 
 from cwa.errors import InputError
 from cwa.sim.model import ContactOffset
+
+
+def spans_hint(spans: int, catenary) -> str:
+    """The ``--config`` keys that give ``catenary`` an analysed section of ``spans`` spans.
+
+    The lead-in and lead-out spans before and after the analysed section are kept, so
+    the pantograph still settles before it and the wave reflected at the line's end
+    stays out of it.
+    """
+    lead_in = catenary.analysed_spans[0] - 1
+    lead_out = catenary.n_spans - catenary.analysed_spans[1]
+    return (
+        f"n_spans = {lead_in + spans + lead_out} and analysed_spans = "
+        f"[{lead_in + 1}, {lead_in + spans}] in the [catenary] table of a --config TOML"
+    )
 
 
 def _one_series(survey: pd.DataFrame, section: str | None, wire: str | None) -> pd.DataFrame:
@@ -86,6 +103,7 @@ def check_coverage(
     section_m: tuple[float, float],
     max_gap_m: float = 2.0,
     survey_offset_m: float | None = None,
+    catenary=None,
 ) -> None:
     """Raise InputError unless the offset's samples cover the section without long gaps.
 
@@ -100,6 +118,8 @@ def check_coverage(
     survey_offset_m : the model position of the survey's 0 m that placed it [m]; given,
         a survey that misses the section is told the ``--survey-offset-m`` that would
         place its first bin at the section's start (a survey in line chainage, say).
+    catenary : the line, :class:`cwa.sim.model.Catenary`; given, a survey shorter than
+        the section is told the analysed spans it would cover.
     """
     start, end = section_m
     x = offset.position_m
@@ -107,6 +127,13 @@ def check_coverage(
         hint = "adjust --survey-offset-m"
         if x[-1] - x[0] < end - start - 2.0 * max_gap_m:
             hint = f"the survey spans {x[-1] - x[0]:.1f} m, less than the section"
+            if catenary is not None:
+                spans = math.floor((x[-1] - x[0] + 2.0 * max_gap_m) / catenary.span_m)
+                hint += (
+                    f"; {spans_hint(spans, catenary)} makes a section it covers"
+                    if spans
+                    else f", less than a span ({catenary.span_m:g} m)"
+                )
         elif survey_offset_m is not None:
             placed = survey_offset_m + start - x[0]
             # positional: a chainage of 1 000 km is not written 1e+06
