@@ -469,11 +469,11 @@ def test_an_effect_with_loss_in_two_calibration_bins_is_not_fitted(tmp_path):
         series, case, ["mechanical"], candidates=("two_bins",), extra_effects=[effect]
     )
     assert [c.effect for c in alone.candidates] == []
-    assert "only 2 bin(s)" in alone.not_tried["two_bins"]
+    assert "only 2 bins" in alone.not_tried["two_bins"]
     chosen = compare_survey(
         series, case, ["mechanical"], ["two_bins"], candidates=(), extra_effects=[effect]
     )
-    assert any("'two_bins' leaves a loss in only 2 bin(s)" in n for n in chosen.warnings)
+    assert any("'two_bins' leaves a loss in only 2 bins" in n for n in chosen.warnings)
 
 
 def test_a_force_near_zero_is_not_printed_as_zero():

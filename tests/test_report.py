@@ -124,6 +124,10 @@ def test_report_year_default_folder_and_model_hook(survey_csv, tmp_path, monkeyp
     assert sha in html and survey_csv.name in html
     for package in ("numpy", "scipy", "pandas", "statsmodels", "PyWavelets", "matplotlib", "numba"):
         assert f'<td>{package}</td><td class="num">{metadata.version(package)}</td>' in html
+    # Parameters as an engineer reads them: the irregularities' rate noise floor is
+    # 0.1/√12 mm, printed to four figures, not seventeen.
+    assert "<td>irregularity rate_noise_floor_mm</td><td" in html
+    assert "0.02887<" in html and "0.028867" not in html
 
 
 def test_single_campaign_report(survey_csv, tmp_path):

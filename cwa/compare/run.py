@@ -443,28 +443,29 @@ def compare_survey(
         signatures.update(found)
 
     training = slice(0, max(1, n_intervals - 1))
+    intervals = "interval" if n_intervals <= 2 else "intervals"
     for name in list(signatures):
         active = int(np.sum(np.abs(np.nan_to_num(signatures[name][training])) > 0))
         if active >= MIN_TRAINING_BINS:
             continue
+        bins = f"{active} bin" if active == 1 else f"{active} bins"
         if name in chosen:
             notes.append(
-                f"effect {name!r} leaves no loss in the calibration interval(s) (its "
+                f"effect {name!r} leaves no loss in the calibration {intervals} (its "
                 "mechanism, e.g. contact loss, is absent there): its factor cannot be "
                 "fitted and it adds nothing"
                 if active == 0
-                else f"effect {name!r} leaves a loss in only {active} bin(s) of the "
-                "calibration interval(s): its factor rests on them alone"
+                else f"effect {name!r} leaves a loss in only {bins} of the calibration "
+                f"{intervals}: its factor rests on them alone"
             )
             continue
         del signatures[name]
         not_tried[name] = (
-            "leaves no loss in the calibration interval(s) (its mechanism, e.g. contact "
+            f"leaves no loss in the calibration {intervals} (its mechanism, e.g. contact "
             "loss, is absent there): nothing to fit its factor on"
             if active == 0
-            else f"leaves a loss in only {active} bin(s) of the calibration interval(s), "
-            "too few to fit its factor (its mechanism, e.g. contact loss, is nearly absent "
-            "there)"
+            else f"leaves a loss in only {bins} of the calibration {intervals}, too few to "
+            "fit its factor (its mechanism, e.g. contact loss, is nearly absent there)"
         )
 
     # with one bin a block these are the bins' floors (PairNoise.block_mean_mm)

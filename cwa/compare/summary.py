@@ -292,7 +292,8 @@ def summary_lines(comparison: Comparison) -> list[str]:
             )
     lines += _periodicity_lines(comparison)
     lines += _correlation_line(comparison)
-    lines.append(f"{len(comparison.failures)} stretch(es) where the residual is significant")
+    n = len(comparison.failures)
+    lines.append(f"{n} {'stretch' if n == 1 else 'stretches'} where the residual is significant")
     for seg in comparison.failures[:5]:
         lines.append(
             f"  {seg.start_m:.1f}–{seg.end_m:.1f} m ({seg.location_class}): residual "

@@ -5,6 +5,8 @@ from __future__ import annotations
 import dataclasses
 from importlib import metadata
 
+import numpy as np
+
 from cwa.analysis.irregularities import DetectionSettings
 from cwa.analysis.spectrum import DEFAULT_LABEL_REL_TOL
 from cwa.analysis.wavelet import DEFAULT_WAVELET
@@ -25,6 +27,9 @@ def _setting(name: str, value) -> str:
         return _UNSET.get(name, "not given")
     if name == "campaign_offsets_m":
         return "given: " + ", ".join(f"{y} {v:+.3f} m" for y, v in sorted(value.items()))
+    if isinstance(value, float):
+        # a derived value such as 0.1/√12 is not printed to seventeen digits
+        return np.format_float_positional(value, precision=4, fractional=False, trim="-")
     return str(value)
 
 
@@ -96,7 +101,7 @@ def appendix_section(
     det = DetectionSettings()
     params = [[k, _setting(k, v)] for k, v in dataclasses.asdict(settings).items()]
     params.insert(1, ["threshold used [mm]", f"{settings.resolved_threshold_mm():.2f}"])
-    params += [[f"irregularity {k}", str(v)] for k, v in dataclasses.asdict(det).items()]
+    params += [[f"irregularity {k}", _setting(k, v)] for k, v in dataclasses.asdict(det).items()]
     params += [
         ["wavelet", DEFAULT_WAVELET],
         ["structural band half width", f"±{DEFAULT_LABEL_REL_TOL:.0%} of the wavelength"],
