@@ -47,7 +47,8 @@ def residual_along_line(comparison: Comparison, structure: StructurePositions) -
     ax.set_title(
         f"Held-out residual {a}→{b}; model {' + '.join(comparison.final.effects)}", fontsize=9
     )
-    ax.legend(fontsize=7, ncol=6, loc="upper right")
+    # below the axes: inside, the legend would hide the largest residuals
+    fig.legend(fontsize=7, ncol=6, loc="outside lower center")
     return fig
 
 
@@ -115,7 +116,8 @@ def candidate_evidence(comparison: Comparison, n_candidates: int = 3) -> plt.Fig
             f"{c.effect}: held-out RMSE {c.rmse_mm:.4f} mm ({verdict})", fontsize=8, loc="left"
         )
         ax.set_ylabel("[mm]")
-        ax.legend(fontsize=7, loc="upper right")
+        # beside the axes, where it hides neither curve's peaks
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))
     if not shown:
         axes[0, 0].text(
             0.5, 0.5, "no candidate effect tried", ha="center", transform=axes[0, 0].transAxes
