@@ -292,7 +292,16 @@ def scalograms(f: SeriesFindings, kind: str) -> plt.Figure:
         ticks = np.arange(np.ceil(logf[0]), np.floor(logf[-1]) + 1)
         ax.set_yticks(ticks, [f"{10**t:g}" for t in ticks])
         ax.set_ylabel("frequency [1/m]", fontsize=8)
-        ax.text(0.01, 0.85, str(year), transform=ax.transAxes, fontsize=8, color="white")
+        # in a box: the strongest power, where plain white text vanishes, is often at
+        # the left end (a worn spot near the section's start)
+        ax.text(
+            0.01,
+            0.85,
+            str(year),
+            transform=ax.transAxes,
+            fontsize=8,
+            bbox={"facecolor": "white", "alpha": 0.8, "pad": 1.5, "lw": 0},
+        )
         ax.tick_params(labelsize=7)
     if items:
         bar = fig.colorbar(image, ax=axes[:, 0], pad=0.01, fraction=0.03)
