@@ -115,6 +115,7 @@ def test_outputs_and_diagnosis(full_run):
         "residual_along_line.png",
         "error_ladder.png",
         "candidate_evidence.png",
+        "residual_spectrum.png",
     ):
         assert (out / name).is_file(), name
     d = json.loads((out / "diagnosis.json").read_text())

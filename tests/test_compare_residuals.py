@@ -18,6 +18,7 @@ from cwa.compare.residuals import (
     residual_segments,
     residual_spectrum,
     standard_quantities,
+    white_noise_psd_mm2_m,
 )
 from cwa.compare.scores import yearly_loss_mm, yearly_loss_noise_floor
 
@@ -216,3 +217,15 @@ def test_a_bump_on_real_measurement_error_is_found_at_midspan():
     assert len(segments) == 1
     assert abs(segments[0].peak_m - 150.0) <= 2.0
     assert segments[0].location_class == "midspan"
+
+
+def test_white_noise_lies_at_the_white_level_parseval():
+    # White noise of RMS σ on bins of Δx: a flat one-sided PSD 2σ²Δx up to 1/(2Δx),
+    # whose integral is σ². Its AR spectrum averages to that level; 20 000 samples
+    # estimate the variance to ≈ 1 % (SE √(2/n)), so 5 % is a 5-SE margin.
+    sigma, dx = 0.04, 0.5
+    level = white_noise_psd_mm2_m(sigma, dx)
+    assert level / (2.0 * dx) == pytest.approx(sigma**2)
+    noise = np.random.default_rng(5).normal(0.0, sigma, 20_000)
+    psd = residual_spectrum(noise, dx).spectrum.psd_mm2_m
+    assert np.mean(psd) == pytest.approx(level, rel=0.05)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import re
 
 import numpy as np
 import pandas as pd
@@ -753,3 +754,40 @@ def test_the_report_lists_the_failures_in_the_order_of_the_diagnosis(comparison,
     table = next(b for b in section.blocks if getattr(b, "key", None) == "failures")
     assert [row[0] for row in table.rows] == ["30.0", "36.0", "24.0"]
     assert [row[3] for row in table.rows] == ["+0.210", "-0.160", "+0.300"]
+
+
+def test_the_summary_reads_the_residual_spectrum_against_white_noise_at_the_floor(comparison):
+    # A residual periodic at the dropper spacing, 3x the floor in amplitude, over white
+    # noise as large as the floor: the summary names the dropper spacing and puts it
+    # some 30 dB above white noise (its power A²/2 = 4.5 σ² sits in one narrow line);
+    # the noise's own peaks stay within a few dB of 0. White noise alone leaves the AR
+    # spectrum flat: no peak to report.
+    from cwa.compare.residuals import residual_spectrum
+
+    sigma = comparison.noise.pair_mm[-1]
+    x = np.arange(1200) * 0.5
+    rng = np.random.default_rng(3)
+    white = rng.normal(0.0, sigma, x.size)
+    for residual, expect_line in (
+        (white + 3.0 * sigma * np.sin(2 * np.pi * x / 5.5), True),
+        (white, False),
+    ):
+        spectrum = residual_spectrum(residual, 0.5, span_m=60.0, dropper_spacing_m=5.5)
+        lines = summary_lines(dataclasses.replace(comparison, spectrum=spectrum))
+        found = [line for line in lines if line.startswith("residual spectrum")]
+        assert bool(found) == expect_line
+        if expect_line:
+            peaks = re.findall(r"([\d.]+) m \((?:([a-z ]+), )?([+-]\d+) dB\)", found[0])
+            first_m, first_name, first_db = peaks[0]
+            assert first_name == "dropper spacing" and float(first_m) == pytest.approx(
+                5.5, rel=0.02
+            )
+            assert 25 <= int(first_db) <= 40
+            assert all(abs(int(db)) <= 4 for _, _, db in peaks[1:])
+
+
+def test_the_summary_gives_the_residual_by_location_class(comparison):
+    line = next(s for s in summary_lines(comparison) if s.startswith("residual by location"))
+    for name, stats in comparison.by_class.items():
+        if stats.n_bins:
+            assert f"{name} {stats.mean_mm:+.3f} ± {stats.std_mm:.3f} ({stats.n_bins})" in line

@@ -70,6 +70,7 @@ from cwa.compare.residuals import (
     residual_segments,
     residual_spectrum,
     standard_quantities,
+    white_noise_psd_mm2_m,
 )
 from cwa.compare.run import Comparison, compare_survey
 from cwa.compare.scores import (
@@ -138,6 +139,7 @@ __all__ = [
     "signature_matrix",
     "spatial_cv_rmse",
     "span_periodicity",
+    "white_noise_psd_mm2_m",
     "standard_quantities",
     "structure_positions",
     "survey_location_classes",

@@ -243,6 +243,15 @@ class ResidualSpectrum:
     n_bridged: int
 
 
+def white_noise_psd_mm2_m(rms_mm: float, sampling_interval_m: float) -> float:
+    """One-sided PSD of white noise of RMS ``rms_mm`` on bins of ``sampling_interval_m`` [mm²·m].
+
+    Flat at 2σ²Δx up to the bins' Nyquist frequency 1/(2Δx), so that its integral is
+    σ² (Parseval): the level a residual that is only measurement noise would lie at.
+    """
+    return 2.0 * float(rms_mm) ** 2 * float(sampling_interval_m)
+
+
 def residual_spectrum(
     residual_mm,
     sampling_interval_m: float,

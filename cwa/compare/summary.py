@@ -16,7 +16,7 @@ from collections.abc import Mapping
 
 from cwa.compare.calibration import LadderRung
 from cwa.compare.periodicity import REPEAT_P_VALUE
-from cwa.compare.residuals import CORRELATION_P_VALUE
+from cwa.compare.residuals import CORRELATION_P_VALUE, white_noise_psd_mm2_m
 from cwa.compare.run import Comparison
 
 
@@ -240,6 +240,45 @@ def _correlation_line(comparison: Comparison) -> list[str]:
     ]
 
 
+_STRUCTURE_WORDS = {
+    "dropper": "dropper spacing",
+    "half_span": "half span",
+    "span": "span",
+    "two_spans": "two spans",
+}
+
+
+def _spectrum_line(comparison: Comparison) -> list[str]:
+    """The residual spectrum's strongest peaks, against white noise at the floor."""
+    found = comparison.spectrum
+    if found is None or not found.peaks:
+        return []
+    white = white_noise_psd_mm2_m(comparison.noise.pair_mm[-1], found.spectrum.sampling_interval_m)
+    parts = []
+    for peak in found.peaks[:5]:
+        words = _STRUCTURE_WORDS.get(peak.structure or "", peak.structure)
+        named = f"{words}, " if words else ""
+        above = 10.0 * math.log10(peak.psd_mm2_m / white)
+        parts.append(f"{peak.wavelength_m:.3g} m ({named}{above:+.0f} dB)")
+    return [
+        f"residual spectrum (AR({found.spectrum.order})), strongest peaks: "
+        + ", ".join(parts)
+        + " [dB against white noise as large as the noise floor]"
+    ]
+
+
+def _class_line(comparison: Comparison) -> list[str]:
+    """Mean and SD of the residual per location class."""
+    parts = [
+        f"{name} {c.mean_mm:+.3f} ± {c.std_mm:.3f} ({c.n_bins})"
+        for name, c in comparison.by_class.items()
+        if c.n_bins
+    ]
+    if not parts:
+        return []
+    return ["residual by location class, mean ± SD [mm] (bins): " + ", ".join(parts)]
+
+
 def summary_lines(comparison: Comparison) -> list[str]:
     """The comparison in plain words, one finding a line."""
     base = comparison.ladder[0]
@@ -292,6 +331,8 @@ def summary_lines(comparison: Comparison) -> list[str]:
             )
     lines += _periodicity_lines(comparison)
     lines += _correlation_line(comparison)
+    lines += _class_line(comparison)
+    lines += _spectrum_line(comparison)
     n = len(comparison.failures)
     lines.append(f"{n} {'stretch' if n == 1 else 'stretches'} where the residual is significant")
     for seg in comparison.failures[:5]:
@@ -390,6 +431,7 @@ def diagnosis_dict(comparison: Comparison) -> dict:
                     "frequency_per_m": float(p.frequency_per_m),
                     "wavelength_m": float(1.0 / p.frequency_per_m),
                     "structure": p.structure,
+                    "psd_mm2_m": float(p.psd_mm2_m),
                 }
                 for p in spectrum.peaks
             ]

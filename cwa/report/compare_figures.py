@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from cwa.compare.locations import StructurePositions
+from cwa.compare.residuals import white_noise_psd_mm2_m
 from cwa.compare.run import Comparison
 from cwa.report.figures import A4_WIDTH_IN, plt
 
@@ -126,10 +127,70 @@ def candidate_evidence(comparison: Comparison, n_candidates: int = 3) -> plt.Fig
     return fig
 
 
+def residual_spectrum_plot(comparison: Comparison, structure: StructurePositions) -> plt.Figure:
+    """PSD of the held-out residual against the catenary's lengths and a white floor.
+
+    Drawn over wavelength on a log axis, long waves left, so that the two spans, the
+    span, the half span and the dropper spacing stand apart. The white level is that of
+    white noise as large as the noise floor
+    (:func:`cwa.compare.residuals.white_noise_psd_mm2_m`): residual power well above it
+    at a structural length is what the model misses there.
+    """
+    fig, ax = plt.subplots(figsize=(A4_WIDTH_IN, 3.0), constrained_layout=True)
+    found = comparison.spectrum
+    if found is None:
+        ax.text(0.5, 0.5, "no residual spectrum (see the notes)", ha="center")
+        ax.set_axis_off()
+        return fig
+    s = found.spectrum
+    wavelength = 1.0 / s.frequency_per_m[1:]
+    ax.loglog(
+        wavelength, s.psd_mm2_m[1:], color="k", lw=0.9, label=f"held-out residual, AR({s.order})"
+    )
+    white = white_noise_psd_mm2_m(comparison.noise.pair_mm[-1], s.sampling_interval_m)
+    ax.axhline(white, color="#c0392b", ls="--", lw=0.9, label="white noise at the noise floor")
+    lengths = {"two spans": 2.0 * structure.span_m, "span": structure.span_m}
+    lengths["half span"] = 0.5 * structure.span_m
+    if np.isfinite(structure.dropper_spacing_m):
+        lengths["dropper spacing"] = structure.dropper_spacing_m
+    for name, length in lengths.items():
+        if wavelength[-1] <= length <= wavelength[0]:
+            ax.axvline(length, color="#2471a3", lw=0.7, ls=":")
+            ax.text(
+                length,
+                0.02,
+                f" {name}",
+                transform=ax.get_xaxis_transform(),
+                rotation=90,
+                va="bottom",
+                fontsize=7,
+                color="#2471a3",
+            )
+    # peaks below the white level are the noise's own: not labelled
+    for peak in [q for q in found.peaks[:5] if q.psd_mm2_m > white]:
+        ax.annotate(
+            f"{peak.wavelength_m:.3g} m",
+            (peak.wavelength_m, peak.psd_mm2_m),
+            textcoords="offset points",
+            xytext=(2, 4),
+            fontsize=7,
+        )
+    ax.set_xlim(wavelength[0], wavelength[-1])
+    ticks = [
+        t for t in (1, 2, 5, 10, 20, 50, 100, 200, 500) if wavelength[-1] <= t <= wavelength[0]
+    ]
+    ax.set_xticks(ticks, [f"{t:g}" for t in ticks])
+    ax.set(xlabel="wavelength [m]", ylabel="PSD [mm²·m]")
+    ax.set_title("Spectrum of the held-out residual (peaks labelled by wavelength)", fontsize=9)
+    ax.legend(fontsize=7, loc="upper right")
+    return fig
+
+
 def compare_figures(comparison: Comparison, structure: StructurePositions) -> dict[str, plt.Figure]:
     """All figures of a comparison, by file stem."""
     return {
         "residual_along_line": residual_along_line(comparison, structure),
+        "residual_spectrum": residual_spectrum_plot(comparison, structure),
         "error_ladder": error_ladder_plot(comparison),
         "candidate_evidence": candidate_evidence(comparison),
     }

@@ -12,6 +12,12 @@ FIGURE_CAPTIONS = {
         "droppers and midspans; grey band: ± the noise floor; shaded: the stretches where "
         "the model fails."
     ),
+    "residual_spectrum": (
+        "Power spectral density of the held-out residual (AR, order by AIC), with the "
+        "catenary's lengths marked and the level of white noise as large as the noise floor: "
+        "power well above it at a structural length (dropper spacing, half span, span, two "
+        "spans) says that what the model misses repeats with that structure."
+    ),
     "error_ladder": (
         "Error ladder: held-out RMSE (± 2 bootstrap SE) of the model as effects are added, "
         "and of each candidate added alone (in brackets; green: significant), against the "
