@@ -60,6 +60,11 @@ def test_overlap_scores_on_a_constructed_case():
     assert scores.severe_near_high == pytest.approx(17 / 60)
     high_x = x[binarise_force(force).high]
     assert scores.occurrence_rate == pytest.approx(high_x.size / x.size)
+    # what the figure of seed Fig. 16 draws is what was scored: the high-force
+    # positions, and the severe bins of L_N at and above the cut
+    np.testing.assert_array_equal(scores.high_position_m, high_x)
+    assert int(np.sum(scores.normalised_loss >= scores.severe_cut)) == scores.n_severe
+    np.testing.assert_allclose(scores.normalised_loss, normalised_loss(loss))
 
 
 def test_overlap_scores_reject_bad_windows():

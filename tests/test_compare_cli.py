@@ -116,6 +116,7 @@ def test_outputs_and_diagnosis(full_run):
         "error_ladder.png",
         "candidate_evidence.png",
         "residual_spectrum.png",
+        "binarisation.png",
     ):
         assert (out / name).is_file(), name
     d = json.loads((out / "diagnosis.json").read_text())

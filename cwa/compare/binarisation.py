@@ -18,7 +18,7 @@ Wang et al. 2018, ``seeds/thickness-analysis-wang.txt`` §6.3, eqs. 15–16, Fig
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -74,6 +74,13 @@ class OverlapScores:
         Half-width of the neighbourhood [m].
     severe_fraction : float
         Share of the bins counted as severe (decimal).
+    high_position_m : ndarray
+        Positions of the high-force samples, in the coordinates of the loss [m] (for
+        the seed's Fig. 16).
+    normalised_loss : ndarray
+        L_N of the loss bins [-] (eq. 16; NaN for gaps).
+    severe_cut : float
+        L_N at and above which a bin is severe [-].
     """
 
     threshold_n: float
@@ -84,6 +91,9 @@ class OverlapScores:
     severe_near_high: float
     window_m: float
     severe_fraction: float
+    high_position_m: np.ndarray = field(repr=False, compare=False)
+    normalised_loss: np.ndarray = field(repr=False, compare=False)
+    severe_cut: float
 
 
 def binarise_force(contact_force_n) -> BinarisedForce:
@@ -208,4 +218,7 @@ def overlap_scores(
         severe_near_high=float(severe_near.mean()) if severe_x.size else float("nan"),
         window_m=float(window_m),
         severe_fraction=float(severe_fraction),
+        high_position_m=high_x,
+        normalised_loss=scaled,
+        severe_cut=float(cut),
     )

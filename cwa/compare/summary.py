@@ -279,6 +279,28 @@ def _class_line(comparison: Comparison) -> list[str]:
     return ["residual by location class, mean ± SD [mm] (bins): " + ", ".join(parts)]
 
 
+def _percent_list(values) -> str:
+    return ", ".join("—" if math.isnan(v) else f"{100.0 * v:.0f} %" for v in values)
+
+
+def _binarisation_line(comparison: Comparison) -> list[str]:
+    """The seed's comparison (eqs. 15–16, Fig. 16) of high force with next year's loss."""
+    scores = comparison.overlap
+    if not scores:
+        return []
+    first = scores[0]
+    rates = ", ".join(f"{100.0 * o.occurrence_rate:.2g} %" for o in scores)
+    return [
+        "the seed's binarisation (force F ≥ mean + 3σ on year k's wire against the "
+        "normalised loss of year k+1 from the minimum thickness, seed eqs. 15–16): high "
+        f"force in {rates} of the samples (the seed's line: 1.4 %, 1.7 %, 2.1 %); of "
+        f"them {_percent_list(o.high_near_severe for o in scores)} lie within "
+        f"±{first.window_m:g} m of severe loss (the top {100.0 * first.severe_fraction:g} "
+        f"%); {_percent_list(o.severe_near_high for o in scores)} of the severe bins have "
+        "high force that close, the rest is severe loss the force alone does not explain"
+    ]
+
+
 def summary_lines(comparison: Comparison) -> list[str]:
     """The comparison in plain words, one finding a line."""
     base = comparison.ladder[0]
@@ -333,6 +355,7 @@ def summary_lines(comparison: Comparison) -> list[str]:
     lines += _correlation_line(comparison)
     lines += _class_line(comparison)
     lines += _spectrum_line(comparison)
+    lines += _binarisation_line(comparison)
     n = len(comparison.failures)
     lines.append(f"{n} {'stretch' if n == 1 else 'stretches'} where the residual is significant")
     for seg in comparison.failures[:5]:

@@ -186,6 +186,59 @@ def residual_spectrum_plot(comparison: Comparison, structure: StructurePositions
     return fig
 
 
+def binarisation_plot(comparison: Comparison) -> plt.Figure:
+    """The seed's Fig. 16: high force on year k's wire over the normalised loss of year k+1.
+
+    One panel a pair of campaigns: L_N of the later campaign (from its minimum
+    thickness, seed eq. 16), its severe bins (the top share) and the positions where
+    the force simulated on the earlier campaign's wire reaches mean + 3σ (eq. 15).
+    """
+    pairs = list(zip(comparison.year_pairs, comparison.overlap, strict=True))
+    fig, axes = plt.subplots(
+        len(pairs),
+        1,
+        figsize=(A4_WIDTH_IN, 1.0 + 1.5 * len(pairs)),
+        sharex=True,
+        constrained_layout=True,
+        squeeze=False,
+    )
+    x = comparison.position_m
+    for ax, ((a, b), o) in zip(axes[:, 0], pairs, strict=True):
+        ax.plot(x, o.normalised_loss, color="0.45", lw=0.6, label=f"normalised loss {b}")
+        severe = o.normalised_loss >= o.severe_cut
+        ax.plot(
+            x[severe],
+            o.normalised_loss[severe],
+            "o",
+            ms=2.5,
+            color="#e67e22",
+            label=f"severe (top {100 * o.severe_fraction:g} %)",
+        )
+        ax.plot(
+            o.high_position_m,
+            np.full(o.high_position_m.size, 1.08),
+            "|",
+            ms=7,
+            color="#c0392b",
+            label=f"high force on the {a} wire",
+        )
+        ax.set_ylim(-0.05, 1.18)
+        ax.set_ylabel("L_N [-]", fontsize=8)
+        near = "—" if np.isnan(o.high_near_severe) else f"{100 * o.high_near_severe:.0f} %"
+        ax.set_title(
+            f"force on the {a} wire ≥ {o.threshold_n:.0f} N ({100 * o.occurrence_rate:.2g} "
+            f"%), loss of {b}: {near} of it within ±{o.window_m:g} m of severe loss",
+            fontsize=8,
+            loc="left",
+        )
+        ax.tick_params(labelsize=7)
+    axes[-1, 0].set_xlabel("position along the survey [m]")
+    handles, _ = axes[0, 0].get_legend_handles_labels()
+    labels = ["normalised loss of the later campaign", handles[1].get_label(), "high force"]
+    fig.legend(handles, labels, fontsize=7, ncol=3, loc="outside lower center")
+    return fig
+
+
 def compare_figures(comparison: Comparison, structure: StructurePositions) -> dict[str, plt.Figure]:
     """All figures of a comparison, by file stem."""
     return {
@@ -193,4 +246,5 @@ def compare_figures(comparison: Comparison, structure: StructurePositions) -> di
         "residual_spectrum": residual_spectrum_plot(comparison, structure),
         "error_ladder": error_ladder_plot(comparison),
         "candidate_evidence": candidate_evidence(comparison),
+        "binarisation": binarisation_plot(comparison),
     }

@@ -23,6 +23,13 @@ FIGURE_CAPTIONS = {
         "and of each candidate added alone (in brackets; green: significant), against the "
         "noise floor (dashed)."
     ),
+    "binarisation": (
+        "The seed's comparison (its eqs. 15–16 and Fig. 16): for each pair of campaigns the "
+        "normalised loss of the later one from its minimum thickness (grey; orange: its "
+        "severe bins), with the positions where the force simulated on the earlier one's "
+        "wire reaches its mean + 3σ (red ticks). Severe loss with no high force near it is "
+        "what the force alone does not explain."
+    ),
     "candidate_evidence": (
         "The held-out residual (grey) against what each of the three best candidates adds "
         "to the prediction (green: significant): a candidate that explains the failures "
