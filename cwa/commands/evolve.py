@@ -249,8 +249,9 @@ def run(args) -> int:
     if args.quiet:
         return 0  # the warnings and the summary are in summary.json
     mtt = result.months_to_threshold
+    n_speeds = len(result.speeds_kmh)
     print(
-        f"{catenary.name}, {len(result.speeds_kmh)} speed(s) around {speed:g} km/h, "
+        f"{catenary.name}, {n_speeds} speed{'' if n_speeds == 1 else 's'} around {speed:g} km/h, "
         f"{args.current_a:g} A, {monthly:g} passes a month, {result.months[-1]:g} months: "
         f"worn area {_mm2(summary['worn_area_mm2']['suspension'])} under suspension, "
         f"{_mm2(summary['worn_area_mm2']['midspan'])} at midspan; thinnest "

@@ -201,7 +201,8 @@ def run(args) -> int:
         print(
             f"cwa synth: {len(result.survey)} rows, campaigns "
             f"{', '.join(str(y) for y in result.truth.years)}; truth effects {', '.join(names)}; "
-            f"mean loss {loss[-1]:.3f} mm after {args.years} year(s)"
+            f"mean loss {loss[-1]:.3f} mm after {args.years} "
+            f"{'year' if args.years == 1 else 'years'}"
         )
         print(f"  written {out} and {sidecar} in {time.perf_counter() - start:.1f} s")
     return 0

@@ -73,7 +73,8 @@ def thickness_profiles(result: EvolutionResult, max_profiles: int = MAX_PROFILES
     ax.set(
         xlabel="position [m]", ylabel="thickness [mm]", title="Thickness along the analysed section"
     )
-    ax.legend(fontsize=7, ncol=2)
+    # beside the axes: inside, it hid the thinnest bins of the later states
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))
     return fig
 
 
