@@ -92,11 +92,12 @@ def thickness_profiles(f: SeriesFindings) -> plt.Figure:
                         alpha=0.25,
                         lw=0,
                     )
-            ax.text(0.01, 0.08, str(year), transform=ax.transAxes, fontsize=8)
             if i == 0:
                 ax.set_title(KIND_LABEL[kind], fontsize=9)
             if j == 0:
-                ax.set_ylabel("[mm]", fontsize=8)
+                # the year by the axis, not in the panel: the thinnest spots dip to the
+                # bottom of it, and a label there would hide one near the line's start
+                ax.set_ylabel(f"{year}\n[mm]", fontsize=8)
             ax.tick_params(labelsize=7)
     for ax in axes[-1]:
         ax.set_xlabel("position [m]", fontsize=8)
