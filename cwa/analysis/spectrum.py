@@ -323,6 +323,41 @@ def welch_spectrum(
     )
 
 
+#: The catenary features a spectral peak or band is named by, in plain words.
+STRUCTURE_WORDS = {
+    "dropper": "dropper spacing",
+    "half_span": "half span",
+    "span": "span",
+    "two_spans": "two spans",
+}
+
+
+def structure_lengths_m(
+    span_m: float | None = None, dropper_spacing_m: float | None = None
+) -> dict[str, float]:
+    """The lengths [m] of the features of :data:`STRUCTURE_WORDS` a catenary has.
+
+    ``dropper`` from the dropper spacing; ``half_span``, ``span`` and ``two_spans``
+    (registration arms alternate, so features repeat every two spans) from the span.
+    A length not given leaves its features out.
+
+    Raises
+    ------
+    InputError
+        A length that is given but not positive.
+    """
+    lengths: dict[str, float] = {}
+    if dropper_spacing_m is not None:
+        if not dropper_spacing_m > 0:
+            raise InputError(f"dropper_spacing_m must be positive, got {dropper_spacing_m}")
+        lengths["dropper"] = float(dropper_spacing_m)
+    if span_m is not None:
+        if not span_m > 0:
+            raise InputError(f"span_m must be positive, got {span_m}")
+        lengths.update(half_span=0.5 * span_m, span=float(span_m), two_spans=2.0 * span_m)
+    return lengths
+
+
 def structure_label(
     frequency_per_m: float,
     span_m: float | None = None,
@@ -362,17 +397,10 @@ def structure_label(
     """
     if not rel_tol > 0:
         raise InputError(f"structure_label: rel_tol must be positive, got {rel_tol}")
-    candidates: dict[str, float] = {}
-    if dropper_spacing_m is not None:
-        if not dropper_spacing_m > 0:
-            raise InputError(
-                f"structure_label: dropper_spacing_m must be positive, got {dropper_spacing_m}"
-            )
-        candidates["dropper"] = float(dropper_spacing_m)
-    if span_m is not None:
-        if not span_m > 0:
-            raise InputError(f"structure_label: span_m must be positive, got {span_m}")
-        candidates.update(half_span=0.5 * span_m, span=float(span_m), two_spans=2.0 * span_m)
+    try:
+        candidates = structure_lengths_m(span_m, dropper_spacing_m)
+    except InputError as exc:
+        raise InputError(f"structure_label: {exc}") from None
     if not frequency_per_m > 0 or not candidates:
         return None
     wavelength_m = 1.0 / frequency_per_m

@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 
+from cwa.analysis.spectrum import STRUCTURE_WORDS
 from cwa.compare.calibration import LadderRung
 from cwa.compare.periodicity import REPEAT_P_VALUE
 from cwa.compare.residuals import CORRELATION_P_VALUE, white_noise_psd_mm2_m
@@ -240,14 +241,6 @@ def _correlation_line(comparison: Comparison) -> list[str]:
     ]
 
 
-_STRUCTURE_WORDS = {
-    "dropper": "dropper spacing",
-    "half_span": "half span",
-    "span": "span",
-    "two_spans": "two spans",
-}
-
-
 def _spectrum_line(comparison: Comparison) -> list[str]:
     """The residual spectrum's strongest peaks, against white noise at the floor."""
     found = comparison.spectrum
@@ -256,7 +249,7 @@ def _spectrum_line(comparison: Comparison) -> list[str]:
     white = white_noise_psd_mm2_m(comparison.noise.pair_mm[-1], found.spectrum.sampling_interval_m)
     parts = []
     for peak in found.peaks[:5]:
-        words = _STRUCTURE_WORDS.get(peak.structure or "", peak.structure)
+        words = STRUCTURE_WORDS.get(peak.structure or "", peak.structure)
         named = f"{words}, " if words else ""
         above = 10.0 * math.log10(peak.psd_mm2_m / white)
         parts.append(f"{peak.wavelength_m:.3g} m ({named}{above:+.0f} dB)")

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from cwa.analysis.spectrum import STRUCTURE_WORDS, structure_lengths_m
 from cwa.compare.locations import StructurePositions
 from cwa.compare.residuals import white_noise_psd_mm2_m
 from cwa.compare.run import Comparison
@@ -149,11 +150,10 @@ def residual_spectrum_plot(comparison: Comparison, structure: StructurePositions
     )
     white = white_noise_psd_mm2_m(comparison.noise.pair_mm[-1], s.sampling_interval_m)
     ax.axhline(white, color="#c0392b", ls="--", lw=0.9, label="white noise at the noise floor")
-    lengths = {"two spans": 2.0 * structure.span_m, "span": structure.span_m}
-    lengths["half span"] = 0.5 * structure.span_m
-    if np.isfinite(structure.dropper_spacing_m):
-        lengths["dropper spacing"] = structure.dropper_spacing_m
-    for name, length in lengths.items():
+    spacing = structure.dropper_spacing_m
+    lengths = structure_lengths_m(structure.span_m, spacing if np.isfinite(spacing) else None)
+    for key, length in lengths.items():
+        name = STRUCTURE_WORDS[key]
         if wavelength[-1] <= length <= wavelength[0]:
             ax.axvline(length, color="#2471a3", lw=0.7, ls=":")
             ax.text(
@@ -204,7 +204,13 @@ def binarisation_plot(comparison: Comparison) -> plt.Figure:
     )
     x = comparison.position_m
     for ax, ((a, b), o) in zip(axes[:, 0], pairs, strict=True):
-        ax.plot(x, o.normalised_loss, color="0.45", lw=0.6, label=f"normalised loss {b}")
+        ax.plot(
+            x,
+            o.normalised_loss,
+            color="0.45",
+            lw=0.6,
+            label="normalised loss of the later campaign",
+        )
         severe = o.normalised_loss >= o.severe_cut
         ax.plot(
             x[severe],
@@ -220,7 +226,7 @@ def binarisation_plot(comparison: Comparison) -> plt.Figure:
             "|",
             ms=7,
             color="#c0392b",
-            label=f"high force on the {a} wire",
+            label="high force",
         )
         ax.set_ylim(-0.05, 1.18)
         ax.set_ylabel("L_N [-]", fontsize=8)
@@ -233,9 +239,9 @@ def binarisation_plot(comparison: Comparison) -> plt.Figure:
         )
         ax.tick_params(labelsize=7)
     axes[-1, 0].set_xlabel("position along the survey [m]")
-    handles, _ = axes[0, 0].get_legend_handles_labels()
-    labels = ["normalised loss of the later campaign", handles[1].get_label(), "high force"]
-    fig.legend(handles, labels, fontsize=7, ncol=3, loc="outside lower center")
+    fig.legend(
+        *axes[0, 0].get_legend_handles_labels(), fontsize=7, ncol=3, loc="outside lower center"
+    )
     return fig
 
 

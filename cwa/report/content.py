@@ -13,7 +13,7 @@ from __future__ import annotations
 import matplotlib
 
 from cwa.analysis.irregularities import Irregularity, urgency_key
-from cwa.analysis.spectrum import DEFAULT_LABEL_REL_TOL
+from cwa.analysis.spectrum import DEFAULT_LABEL_REL_TOL, STRUCTURE_WORDS
 from cwa.analysis.wavelet import SIGNIFICANCE_LEVEL
 from cwa.analyze import AnalysisSettings, SeriesFindings
 from cwa.report import figures as fig_mod
@@ -32,7 +32,6 @@ from cwa.report.document import (
     series_name,
 )
 from cwa.report.growth import (
-    STRUCTURE_WORDS,
     band_growth,
     change_pct,
     growth_sentences,

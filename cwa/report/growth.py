@@ -18,18 +18,12 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import trapezoid
 
-from cwa.analysis.spectrum import DEFAULT_LABEL_REL_TOL
+from cwa.analysis.spectrum import DEFAULT_LABEL_REL_TOL, STRUCTURE_WORDS, structure_lengths_m
 from cwa.analyze import AnalysisSettings, SeriesFindings
 from cwa.report import figures as fig_mod
 
 #: Welch frequencies a band needs for its power to come from the Welch spectrum.
 MIN_BAND_POINTS = 3
-STRUCTURE_WORDS = {
-    "dropper": "dropper spacing",
-    "half_span": "half span",
-    "span": "span",
-    "two_spans": "two spans",
-}
 
 
 def band_power_mm2(
@@ -82,12 +76,12 @@ def structural_bands(
         Band name -> (lowest, highest) frequency [1/m].
     """
     tol = DEFAULT_LABEL_REL_TOL
-    lengths: dict[str, float] = {}
-    if settings.dropper_spacing_m:
-        lengths[STRUCTURE_WORDS["dropper"]] = settings.dropper_spacing_m
-    if settings.span_m:
-        for name, factor in (("half_span", 0.5), ("span", 1.0), ("two_spans", 2.0)):
-            lengths[STRUCTURE_WORDS[name]] = factor * settings.span_m
+    lengths = {
+        STRUCTURE_WORDS[name]: length
+        for name, length in structure_lengths_m(
+            settings.span_m or None, settings.dropper_spacing_m or None
+        ).items()
+    }
     if not lengths:
         latest = [s for s in f.spectra if s.kind == kind]
         for p in latest[-1].peaks[:3] if latest else []:
