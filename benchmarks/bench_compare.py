@@ -13,6 +13,8 @@ Measured 2026-12-15: 36.6 s on 2 workers (20–29 s before ``presag`` joined the
 catalogue, 13.1 s before ``steady_arm_mass``); the example has no local feature, so the
 mass search is not run, and ``presag`` keeps 0 m (the line's design is 0.055 m), not
 significant (ΔRMSE 0.0005 mm, ΔBIC −2).
+It then reruns the comparison with ``+arcing`` in the same process and prints that time:
+every simulation comes from the cache of :mod:`cwa.compare.simulations`.
 Run: ``python benchmarks/bench_compare.py [--workers N]``.
 """
 
@@ -34,37 +36,45 @@ def _words(point: dict) -> str:
     return ", ".join(f"{k} {round(v, 2):g}" for k, v in point.items())
 
 
+def _compare(effects: str, workers: int, out: Path) -> float:
+    start = time.perf_counter()
+    code = main(
+        [
+            "compare",
+            str(EXAMPLE),
+            "--preset",
+            "dutch-1.5kv",
+            "--speed-kmh",
+            "120",
+            "--passes-per-day",
+            "100",
+            "--current-a",
+            "400",
+            "--effects",
+            effects,
+            "--workers",
+            str(workers),
+            "--out",
+            str(out),
+        ]
+    )
+    if code != 0:
+        raise SystemExit(f"cwa compare failed with status {code}")
+    return time.perf_counter() - start
+
+
 def bench(workers: int) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "compare"
-        start = time.perf_counter()
-        code = main(
-            [
-                "compare",
-                str(EXAMPLE),
-                "--preset",
-                "dutch-1.5kv",
-                "--speed-kmh",
-                "120",
-                "--passes-per-day",
-                "100",
-                "--current-a",
-                "400",
-                "--effects",
-                "mechanical",
-                "--workers",
-                str(workers),
-                "--out",
-                str(out),
-            ]
-        )
-        wall = time.perf_counter() - start
-        if code != 0:
-            raise SystemExit(f"cwa compare failed with status {code}")
+        wall = _compare("mechanical", workers, out)
         diagnosis = json.loads((out / "diagnosis.json").read_text())
+        # the same comparison with an effect added, in the same process: every
+        # simulation is taken from cwa.compare.simulations' cache
+        rerun = _compare("mechanical,+arcing", workers, Path(tmp) / "rerun")
     print()
     print(f"cwa compare, example survey, full diagnosis, {workers} worker(s): {wall:.1f} s")
     print(f"target < {TARGET_S:.0f} s: {'met' if wall < TARGET_S else 'NOT met'}")
+    print(f"rerun with +arcing in the same process (simulations reused): {rerun:.1f} s")
     base = diagnosis["baseline"]
     print(
         f"baseline RMSE {base['rmse_mm']:.4f} mm, noise floor {diagnosis['noise_floor_mm']:.4f} mm"

@@ -130,6 +130,55 @@ def test_every_ladder_and_candidate_rmse_is_loss_scores_of_its_prediction(compar
     )
 
 
+def test_a_rerun_with_another_effect_simulates_nothing_again(tmp_path, monkeypatch):
+    # The API's "add it and watch the error fall": the same survey and line with
+    # +arcing needs no run the first comparison did not make, and gives its numbers.
+    import cwa.compare.simulations as simulations
+
+    simulations.clear_simulation_cache()
+    runs = []
+    real_run = simulations._run
+
+    def counted(job):
+        runs.append(job.settings)
+        return real_run(job)
+
+    monkeypatch.setattr(simulations, "_run", counted)
+    case = tiny_case(tmp_path, survey_offset_m=20.5)
+    series = align_survey(tiny_survey())[0]
+    first = compare_survey(series, case, ["mechanical"])
+    simulated = len(runs)
+    assert simulated > 0
+    again = compare_survey(series, case, ["mechanical"], ["arcing"])
+    assert len(runs) == simulated
+    assert again.ladder[0].result.scores.rmse_mm == first.ladder[0].result.scores.rmse_mm
+    assert {c.effect for c in again.candidates} == {
+        c.effect for c in first.candidates if c.effect != "arcing"
+    }
+
+
+def test_a_kept_outcome_is_a_copy_and_another_input_is_another_run(tmp_path, monkeypatch):
+    import cwa.compare.simulations as simulations
+
+    runs = []
+    real_run = simulations._run
+    monkeypatch.setattr(simulations, "_run", lambda job: runs.append(job) or real_run(job))
+    case = tiny_case(tmp_path, survey_offset_m=0.0)
+    x = 0.5 * np.arange(39)
+    wire = [(x, np.full(x.size, 0.5))]
+    simulations.clear_simulation_cache()
+    first = simulate_wires(case, x, wire, [case.run_settings])[0][case.run_settings]
+    kept = first.wear.mean_contact_force_n.copy()
+    first.wear.mean_contact_force_n[:] = 0.0
+    again = simulate_wires(case, x, wire, [case.run_settings])[0][case.run_settings]
+    np.testing.assert_array_equal(again.wear.mean_contact_force_n, kept)
+    assert len(runs) == 1
+    # another current, another worn wire: each is simulated
+    simulate_wires(dataclasses.replace(case, current_a=300.0), x, wire, [case.run_settings])
+    simulate_wires(case, x, [(x, np.full(x.size, 0.6))], [case.run_settings])
+    assert len(runs) == 3
+
+
 def test_ladder_and_candidates_cover_the_catalogue(comparison):
     assert [r.added for r in comparison.ladder] == [None, "arcing"]
     catalogue = set(builtin_effects()) | set(dynamic_effects())

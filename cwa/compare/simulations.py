@@ -10,7 +10,11 @@ offset, seed eq. 14) and turns it into wear per pass on the survey's bins;
 
 from __future__ import annotations
 
+import copy
+import hashlib
+import pickle
 import warnings
+from collections import OrderedDict
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -22,7 +26,7 @@ from cwa.compare.locations import model_position_m
 from cwa.compare.wire_profile import WIRE_PROFILES
 from cwa.errors import InputError
 from cwa.sim.model import Catenary, ContactOffset, Pantograph, RunSettings
-from cwa.sim.run import simulate
+from cwa.sim.run import ensure_compiled, simulate
 from cwa.wear.evolution import SpeedDistribution
 from cwa.wear.per_pass import PassWear, simulated_pass_wear
 from cwa.wire import WireType
@@ -142,6 +146,43 @@ def _run(job: _Job) -> RunOutcome:
     )
 
 
+#: Outcomes kept by :func:`simulate_wires` (≈ 0.4 MB each on the Dutch line; a full
+#: diagnosis of the example survey runs about 100).
+CACHE_SIZE = 256
+_outcomes: OrderedDict[bytes, RunOutcome] = OrderedDict()
+
+
+def clear_simulation_cache() -> None:
+    """Forget the outcomes kept by :func:`simulate_wires`."""
+    _outcomes.clear()
+
+
+def _key(job: _Job) -> bytes | None:
+    # equal inputs pickle alike; two pickles that differ only in layout just miss
+    try:
+        data = pickle.dumps(job, protocol=pickle.HIGHEST_PROTOCOL)
+    except (pickle.PicklingError, TypeError, AttributeError):
+        return None  # not picklable (run in this process only): not kept
+    return hashlib.blake2b(data).digest()
+
+
+def _kept(key: bytes | None) -> RunOutcome | None:
+    outcome = None if key is None else _outcomes.get(key)
+    if outcome is None:
+        return None
+    _outcomes.move_to_end(key)
+    # a copy, so that a caller writing into its arrays cannot change a later run's
+    return copy.deepcopy(outcome)
+
+
+def _keep(key: bytes | None, outcome: RunOutcome) -> None:
+    if key is None:
+        return
+    _outcomes[key] = copy.deepcopy(outcome)
+    while len(_outcomes) > CACHE_SIZE:
+        _outcomes.popitem(last=False)
+
+
 def wear_offset(position_m: np.ndarray, loss_mm: np.ndarray, line_length_m: float) -> ContactOffset:
     """A measured thickness loss as the simulator's wear offset over the whole line.
 
@@ -166,6 +207,9 @@ def simulate_wires(
     progress: Callable[[int, int], None] | None = None,
 ) -> list[dict[RunSettings, RunOutcome]]:
     """Simulate every run on every measured wire, as wear per pass on the survey's bins.
+
+    A run this process simulated before on the same inputs is taken from the cache
+    (module docstring) instead of simulated again.
 
     Parameters
     ----------
@@ -210,14 +254,26 @@ def simulate_wires(
         for offset in offsets
         for s in settings
     ]
-    outcomes = []
-    executor = ProcessPoolExecutor(max_workers=max_workers) if max_workers > 1 else None
+    keys = [_key(job) for job in jobs]
+    outcomes: list[RunOutcome | None] = [_kept(key) for key in keys]
+    todo = [k for k, outcome in enumerate(outcomes) if outcome is None]
+    done = len(jobs) - len(todo)
+    if progress is not None and done:
+        progress(done, len(jobs))
+    workers = min(max_workers, len(todo))
+    if workers > 1:
+        # forked workers inherit the kernels compiled here instead of each loading them
+        ensure_compiled()
+    executor = ProcessPoolExecutor(max_workers=workers) if workers > 1 else None
     try:
-        mapped = executor.map(_run, jobs) if executor else map(_run, jobs)
-        for outcome in mapped:
-            outcomes.append(outcome)
+        todo_jobs = [jobs[k] for k in todo]
+        mapped = executor.map(_run, todo_jobs) if executor else map(_run, todo_jobs)
+        for k, outcome in zip(todo, mapped, strict=True):
+            outcomes[k] = outcome
+            _keep(keys[k], outcome)
+            done += 1
             if progress is not None:
-                progress(len(outcomes), len(jobs))
+                progress(done, len(jobs))
     finally:
         if executor is not None:
             executor.shutdown(cancel_futures=True)
