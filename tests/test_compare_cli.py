@@ -349,3 +349,62 @@ def test_example_survey_end_to_end(tmp_path, capsys):
     assert np.isfinite(d["baseline"]["rmse_mm"]) and d["noise_floor_mm"] > 0
     assert len(d["binarisation"]) == 3
     assert "held-out RMSE" in stdout
+
+
+def test_a_simulation_cache_makes_a_rerun_with_another_effect_simulate_nothing(
+    case_files, tmp_path, capsys, monkeypatch
+):
+    import cwa.compare.simulation_store as simulation_store
+    import cwa.compare.simulations as simulations
+
+    cache = tmp_path / "sims"
+    argv = [*_args(case_files), "--passes-per-day", "100", "--current-a", "600"]
+    argv += ["--simulation-cache", str(cache)]
+    simulations.clear_simulation_cache()
+    code, _, _ = _run(capsys, [*argv, "--out", str(tmp_path / "first")])
+    assert code == 0
+    stored = sorted(cache.glob("*.npz"))
+    assert stored and (cache / "cwa-manifest.json").is_file()
+    # a new process: nothing in memory, every run from the folder
+    simulations.clear_simulation_cache()
+
+    def no_run(job):
+        raise AssertionError("simulated again")
+
+    monkeypatch.setattr(simulations, "_run", no_run)
+    code, _, err = _run(
+        capsys, [*argv, "--effects", "mechanical,+arcing", "--out", str(tmp_path / "again")]
+    )
+    assert code == 0, err
+    first = json.loads((tmp_path / "first" / "diagnosis.json").read_text())
+    again = json.loads((tmp_path / "again" / "diagnosis.json").read_text())
+    assert again["baseline"] == first["baseline"]
+    assert again["noise_floor_mm"] == first["noise_floor_mm"]
+    assert sorted(cache.glob("*.npz")) == stored
+    # other code (another cwa) does not take them: the run is simulated
+    simulations.clear_simulation_cache()
+    monkeypatch.setattr(simulation_store, "code_fingerprint", lambda: "other code")
+    with pytest.raises(AssertionError, match="simulated again"):
+        _run(capsys, [*argv, "--out", str(tmp_path / "other")])
+
+
+@pytest.mark.parametrize("where", ["foreign", "inside_out", "bad_run"])
+def test_a_simulation_cache_is_refused_where_it_is_not_cwa_s(case_files, tmp_path, capsys, where):
+    # and a run refused before its first simulation leaves no cache folder behind
+    out = tmp_path / "out"
+    cache = {"foreign": tmp_path / "mine", "inside_out": out / "sims"}.get(where, tmp_path / "new")
+    if where == "foreign":
+        cache.mkdir()
+        (cache / "notes.txt").write_text("my own file")
+    argv = [*_args(case_files), "--passes-per-day", "100", "--simulation-cache", str(cache)]
+    if where == "bad_run":
+        argv += ["--effects", "mechanical,+arcing"]  # arcing needs --current-a
+    code, _, err = _run(capsys, [*argv, "--out", str(out)])
+    assert code == 2
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert ("current" if where == "bad_run" else str(cache)) in err
+    assert not out.exists()
+    if where == "foreign":
+        assert sorted(p.name for p in cache.iterdir()) == ["notes.txt"]
+    else:
+        assert not cache.exists()

@@ -123,6 +123,14 @@ def add_arguments(p) -> None:
     add_offset_uncertainty_argument(p)
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument(
+        "--simulation-cache",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="keep every simulation in DIR and take those run before from it: a rerun "
+        "on the same survey and line with other effects simulates nothing again",
+    )
+    p.add_argument(
         "--quiet", action="store_true", help="no progress, warnings or summary on the terminal"
     )
 
@@ -250,6 +258,11 @@ def run(args) -> int:
     inputs = [p for p in (*args.survey, args.config, *args.effect_file) if p is not None]
     # before minutes of simulation, not after them
     check_writable(args.out, inputs)
+    store = None
+    if args.simulation_cache is not None:
+        from cwa.compare.simulation_store import open_store
+
+        store = open_store(args.simulation_cache, args.out, inputs)
     per_year = None
     if args.passes_per_day is not None or args.passes_per_year is not None:
         per_year = MONTHS_PER_YEAR * passes_per_month(args.passes_per_day, args.passes_per_year)
@@ -282,7 +295,9 @@ def run(args) -> int:
     except InputError as exc:
         raise InputError(f"{survey_label(args.survey)}: {exc}") from None
 
-    with simulation_progress("compare", quiet=args.quiet) as update:
+    from cwa.compare.simulations import simulations_kept_in
+
+    with simulations_kept_in(store), simulation_progress("compare", quiet=args.quiet) as update:
         comparison = compare_survey(
             series,
             case,

@@ -10,6 +10,7 @@ offset, seed eq. 14) and turns it into wear per pass on the survey's bins;
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import hashlib
 import pickle
@@ -150,14 +151,32 @@ def _run(job: _Job) -> RunOutcome:
 #: diagnosis of the example survey runs about 100).
 CACHE_SIZE = 256
 _outcomes: OrderedDict[bytes, RunOutcome] = OrderedDict()
+_stores: list = []
 
 
 def clear_simulation_cache() -> None:
-    """Forget the outcomes kept by :func:`simulate_wires`."""
+    """Forget the outcomes kept in memory by :func:`simulate_wires`."""
     _outcomes.clear()
 
 
-def _key(job: _Job) -> bytes | None:
+@contextlib.contextmanager
+def simulations_kept_in(store):
+    """Within the block, :func:`simulate_wires` also reads and writes ``store``.
+
+    ``store`` is a :class:`cwa.compare.simulation_store.SimulationStore` (or None: the
+    block changes nothing).
+    """
+    if store is not None:
+        _stores.append(store)
+    try:
+        yield store
+    finally:
+        if store is not None:
+            _stores.remove(store)
+
+
+def run_key(job: _Job) -> bytes | None:
+    """Digest of a run's inputs (None where they cannot be pickled: not kept)."""
     # equal inputs pickle alike; two pickles that differ only in layout just miss
     try:
         data = pickle.dumps(job, protocol=pickle.HIGHEST_PROTOCOL)
@@ -167,20 +186,33 @@ def _key(job: _Job) -> bytes | None:
 
 
 def _kept(key: bytes | None) -> RunOutcome | None:
-    outcome = None if key is None else _outcomes.get(key)
-    if outcome is None:
+    if key is None:
         return None
-    _outcomes.move_to_end(key)
-    # a copy, so that a caller writing into its arrays cannot change a later run's
-    return copy.deepcopy(outcome)
+    outcome = _outcomes.get(key)
+    if outcome is not None:
+        _outcomes.move_to_end(key)
+        # a copy, so that a caller writing into its arrays cannot change a later run's
+        return copy.deepcopy(outcome)
+    for store in _stores:
+        outcome = store.get(key)
+        if outcome is not None:
+            _remember(key, outcome)
+            return outcome
+    return None
+
+
+def _remember(key: bytes, outcome: RunOutcome) -> None:
+    _outcomes[key] = copy.deepcopy(outcome)
+    while len(_outcomes) > CACHE_SIZE:
+        _outcomes.popitem(last=False)
 
 
 def _keep(key: bytes | None, outcome: RunOutcome) -> None:
     if key is None:
         return
-    _outcomes[key] = copy.deepcopy(outcome)
-    while len(_outcomes) > CACHE_SIZE:
-        _outcomes.popitem(last=False)
+    _remember(key, outcome)
+    for store in _stores:
+        store.put(key, outcome)
 
 
 def wear_offset(position_m: np.ndarray, loss_mm: np.ndarray, line_length_m: float) -> ContactOffset:
@@ -208,8 +240,9 @@ def simulate_wires(
 ) -> list[dict[RunSettings, RunOutcome]]:
     """Simulate every run on every measured wire, as wear per pass on the survey's bins.
 
-    A run this process simulated before on the same inputs is taken from the cache
-    (module docstring) instead of simulated again.
+    A run simulated before on the same inputs (in this process, or in a store of
+    :func:`simulations_kept_in`) is taken from there (module docstring) instead of
+    simulated again.
 
     Parameters
     ----------
@@ -254,7 +287,7 @@ def simulate_wires(
         for offset in offsets
         for s in settings
     ]
-    keys = [_key(job) for job in jobs]
+    keys = [run_key(job) for job in jobs]
     outcomes: list[RunOutcome | None] = [_kept(key) for key in keys]
     todo = [k for k, outcome in enumerate(outcomes) if outcome is None]
     done = len(jobs) - len(todo)
