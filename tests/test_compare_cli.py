@@ -381,6 +381,10 @@ def test_a_simulation_cache_makes_a_rerun_with_another_effect_simulate_nothing(
     assert again["baseline"] == first["baseline"]
     assert again["noise_floor_mm"] == first["noise_floor_mm"]
     assert sorted(cache.glob("*.npz")) == stored
+    # runs this process made before a cache was named go into it too
+    fresh = tmp_path / "fresh"
+    code, _, _ = _run(capsys, [*argv[:-1], str(fresh), "--out", str(tmp_path / "fresh_out")])
+    assert code == 0 and sorted(p.name for p in fresh.glob("*.npz")) == [p.name for p in stored]
     # other code (another cwa) does not take them: the run is simulated
     simulations.clear_simulation_cache()
     monkeypatch.setattr(simulation_store, "code_fingerprint", lambda: "other code")

@@ -93,6 +93,10 @@ class SimulationStore:
         digest = hashlib.blake2b(key + code_fingerprint().encode(), digest_size=20)
         return self.folder / f"{digest.hexdigest()}.npz"
 
+    def holds(self, key: bytes) -> bool:
+        """Whether an outcome is stored for ``key``."""
+        return self._path(key).is_file()
+
     def get(self, key: bytes):
         """The outcome stored for ``key``, or None (absent or unreadable)."""
         from cwa.compare.simulations import RunOutcome

@@ -191,6 +191,9 @@ def _kept(key: bytes | None) -> RunOutcome | None:
     outcome = _outcomes.get(key)
     if outcome is not None:
         _outcomes.move_to_end(key)
+        for store in _stores:  # every run of the block in its store, whence it came
+            if not store.holds(key):
+                store.put(key, outcome)
         # a copy, so that a caller writing into its arrays cannot change a later run's
         return copy.deepcopy(outcome)
     for store in _stores:
