@@ -6,6 +6,15 @@ offset, seed eq. 14) and turns it into wear per pass on the survey's bins;
 :func:`interval_conditions` hands one interval's runs to the effects
 (:class:`cwa.compare.effects.IntervalConditions`). The orchestration is
 :func:`cwa.compare.run.compare_survey`.
+
+A simulation is deterministic in its inputs, so the outcomes of this process's runs are
+kept by the content of their inputs (:func:`run_key`; :data:`CACHE_SIZE` runs, least
+recently used first out; :func:`clear_simulation_cache`): a comparison rerun from
+Python with other effects or candidates on the same survey and line simulates only what
+it has not run before. Within :func:`simulations_kept_in` they are also kept on disk
+(:class:`cwa.compare.simulation_store.SimulationStore`), for the next process. The key
+holds the inputs, not the code: after changing cwa's modules or constants at run time
+(in a notebook, say), call :func:`clear_simulation_cache`.
 """
 
 from __future__ import annotations
