@@ -14,7 +14,8 @@ catalogue, 13.1 s before ``steady_arm_mass``); the example has no local feature,
 mass search is not run, and ``presag`` keeps 0 m (the line's design is 0.055 m), not
 significant (ΔRMSE 0.0005 mm, ΔBIC −2).
 It then reruns the comparison with ``+arcing`` in the same process and prints that time:
-every simulation comes from the cache of :mod:`cwa.compare.simulations`.
+every simulation comes from the cache of :mod:`cwa.compare.simulations` (measured
+2026-12-22: 41.4 s, then 2.7 s for the rerun).
 Run: ``python benchmarks/bench_compare.py [--workers N]``.
 """
 
