@@ -392,14 +392,18 @@ def test_a_simulation_cache_makes_a_rerun_with_another_effect_simulate_nothing(
         _run(capsys, [*argv, "--out", str(tmp_path / "other")])
 
 
-@pytest.mark.parametrize("where", ["foreign", "inside_out", "bad_run"])
+@pytest.mark.parametrize("where", ["foreign", "inside_out", "under_a_file", "bad_run"])
 def test_a_simulation_cache_is_refused_where_it_is_not_cwa_s(case_files, tmp_path, capsys, where):
     # and a run refused before its first simulation leaves no cache folder behind
     out = tmp_path / "out"
-    cache = {"foreign": tmp_path / "mine", "inside_out": out / "sims"}.get(where, tmp_path / "new")
+    places = {"foreign": tmp_path / "mine", "inside_out": out / "sims"}
+    places["under_a_file"] = tmp_path / "notes.txt" / "sims"
+    cache = places.get(where, tmp_path / "new")
     if where == "foreign":
         cache.mkdir()
         (cache / "notes.txt").write_text("my own file")
+    if where == "under_a_file":
+        cache.parent.write_text("my own file")
     argv = [*_args(case_files), "--passes-per-day", "100", "--simulation-cache", str(cache)]
     if where == "bad_run":
         argv += ["--effects", "mechanical,+arcing"]  # arcing needs --current-a
@@ -410,5 +414,7 @@ def test_a_simulation_cache_is_refused_where_it_is_not_cwa_s(case_files, tmp_pat
     assert not out.exists()
     if where == "foreign":
         assert sorted(p.name for p in cache.iterdir()) == ["notes.txt"]
+    elif where == "under_a_file":
+        assert cache.parent.read_text() == "my own file"
     else:
         assert not cache.exists()

@@ -59,6 +59,13 @@ class SimulationStore:
 
     def __init__(self, folder: str | Path):
         self.folder = Path(folder)
+        base = self.folder
+        while not base.exists() and base != base.parent:
+            base = base.parent
+        if base != self.folder and not base.is_dir():
+            raise InputError(f"--simulation-cache {folder}: {base} is not a folder")
+        if not os.access(base, os.W_OK):
+            raise InputError(f"--simulation-cache {folder}: cannot write in {base}")
         if self.folder.exists():
             if not self.folder.is_dir():
                 raise InputError(f"--simulation-cache {folder}: exists and is not a folder")
@@ -148,13 +155,18 @@ class SimulationStore:
         }
         if wear.arc_current_a is not None:
             arrays["arc_current_a"] = wear.arc_current_a
-        self._made()
-        path = self._path(key)
-        fd, tmp = tempfile.mkstemp(prefix=".", suffix=".npz", dir=self.folder)
+        try:
+            self._made()
+            fd, tmp = tempfile.mkstemp(prefix=".", suffix=".npz", dir=self.folder)
+        except OSError as exc:
+            raise InputError(f"--simulation-cache {self.folder}: {exc.strerror}") from None
         try:
             with os.fdopen(fd, "wb") as fh:
                 np.savez(fh, **arrays)
-            os.replace(tmp, path)
+            os.replace(tmp, self._path(key))
+        except OSError as exc:
+            Path(tmp).unlink(missing_ok=True)
+            raise InputError(f"--simulation-cache {self.folder}: {exc.strerror}") from None
         except BaseException:
             Path(tmp).unlink(missing_ok=True)
             raise
