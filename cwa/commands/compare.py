@@ -10,7 +10,8 @@ simulated force, contact loss and current, and every effect's signature),
 ``candidate_evidence.png`` (the residual against what the best candidates add), and
 prints the findings in plain words. ``--effects mechanical,+arcing`` takes
 ``mechanical`` as the baseline and adds ``arcing``: the error ladder. See
-:mod:`cwa.compare.run` for the procedure.
+:mod:`cwa.compare.run` for the procedure. ``--simulation-cache DIR`` keeps every
+simulation for the next run (:mod:`cwa.compare.simulation_store`).
 """
 
 from __future__ import annotations
