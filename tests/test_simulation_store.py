@@ -45,6 +45,6 @@ def test_an_outcome_reads_back_as_it_was_stored_and_a_damaged_file_is_a_miss(tmp
     store.put(b"bare", bare)
     _same(SimulationStore(tmp_path / "sims").get(b"bare"), bare)
     assert store.get(b"another run") is None
-    (path,) = [p for p in (tmp_path / "sims").glob("*.npz") if store._path(b"run") == p]
+    path = store._path(b"run")
     path.write_bytes(path.read_bytes()[:100])
     assert store.get(b"run") is None
