@@ -215,9 +215,11 @@ def test_the_line_and_traffic_options_reach_the_comparison(survey_csv, monkeypat
 
 
 @pytest.mark.slow
-def test_report_with_the_model_comparison(survey_csv, tmp_path):
+def test_report_with_the_model_comparison(survey_csv, tmp_path, monkeypatch):
     # All four model options: the report gains the section of cwa compare, before the
     # appendix, with the error ladder, the ranked candidates and the residual map.
+    import cwa.compare.simulations as simulations
+
     out = tmp_path / "model"
     model = [
         "--preset",
@@ -229,8 +231,10 @@ def test_report_with_the_model_comparison(survey_csv, tmp_path):
         "--current-a",
         "400",
     ]
-    argv = ["report", str(survey_csv), *GEOMETRY, "--figures", "1", "--out", str(out)]
-    assert main([*argv, *model, "--quiet"]) == 0
+    model += ["--simulation-cache", str(tmp_path / "sims")]
+    argv = ["report", str(survey_csv), *GEOMETRY, "--figures", "1"]
+    simulations.clear_simulation_cache()
+    assert main([*argv, "--out", str(out), *model, "--quiet"]) == 0
     html = _report_text(out)
     ids = re.findall(r'<section id="([^"]+)"', html)
     assert ids == ["actions", "condition", "why", "irregularities", "model", "appendix"]
@@ -248,6 +252,31 @@ def test_report_with_the_model_comparison(survey_csv, tmp_path):
     assert rows and all(p * m > 0 and abs(p) >= abs(m) and b > a for a, b, m, p in rows)
     for caption in FIGURE_CAPTIONS.values():
         assert f"<figcaption>{escape(caption)}</figcaption>" in html
+
+    # the next report (a new process: nothing in memory) takes every simulation from the
+    # cache folder and gives the same comparison
+    simulations.clear_simulation_cache()
+
+    def no_run(job):
+        raise AssertionError("simulated again")
+
+    monkeypatch.setattr(simulations, "_run", no_run)
+    again = tmp_path / "again"
+    assert main([*argv, "--out", str(again), *model, "--quiet"]) == 0
+
+    def section(text):
+        return text[text.index('<section id="model"') : text.index('<section id="appendix"')]
+
+    assert section(_report_text(again)) == section(html)
+
+
+def test_a_simulation_cache_without_the_model_options_is_refused(survey_csv, tmp_path, capsys):
+    out, cache = tmp_path / "out", tmp_path / "sims"
+    argv = ["report", str(survey_csv), "--simulation-cache", str(cache), "--out", str(out)]
+    assert main([*argv, "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--simulation-cache" in err and "--preset" in err
+    assert not out.exists() and not cache.exists()
 
 
 def test_a_misplaced_campaign_is_cautioned_above_the_actions(survey_csv, tmp_path):

@@ -88,7 +88,15 @@ def add_arguments(p) -> None:
         "(default one speed)",
     )
     add_height_irregularity_arguments(model)
-    p.add_argument("--quiet", action="store_true", help="no summary on the terminal")
+    model.add_argument(
+        "--simulation-cache",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="keep the comparison's simulations in DIR and take those run before from it "
+        "(the folder of cwa compare --simulation-cache serves both)",
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress or summary on the terminal")
 
 
 def _model_request(args: argparse.Namespace) -> dict | None:
@@ -139,8 +147,12 @@ def _restricted(survey, year: int | None):
     return kept, year, tuple(years)
 
 
-def _comparison(findings, request: dict | None):
-    """``cwa compare`` on the first series when the request is complete, else (None, None)."""
+def _comparison(findings, request: dict | None, store=None, quiet: bool = False):
+    """``cwa compare`` on the first series when the request is complete, else (None, None).
+
+    ``store`` (:class:`cwa.compare.simulation_store.SimulationStore`) keeps the
+    simulations for the next run; a progress bar shows them unless ``quiet``.
+    """
     # The request is keyed by option ("--speed-kmh"), as the appendix shows it.
     request = {k.lstrip("-").replace("-", "_"): v for k, v in (request or {}).items()}
     needed = ("preset", "speed_kmh", "current_a")
@@ -152,9 +164,10 @@ def _comparison(findings, request: dict | None):
     if series.years.size < 2:
         return None, None
     from cwa.commands._case import height_irregularity
+    from cwa.commands._progress import simulation_progress
     from cwa.compare.locations import structure_positions
     from cwa.compare.run import compare_survey
-    from cwa.compare.simulations import CompareCase
+    from cwa.compare.simulations import CompareCase, simulations_kept_in
     from cwa.sim.presets import get_preset
     from cwa.wear.evolution import MONTHS_PER_YEAR, passes_per_month, speed_spread
 
@@ -179,7 +192,10 @@ def _comparison(findings, request: dict | None):
         wires_per_contact=preset.catenary.contact_wires,
         height_irregularity=irregularity,
     )
-    comparison = compare_survey(series, case, ["mechanical"], (), max_workers=2)
+    with simulations_kept_in(store), simulation_progress("report", quiet=quiet) as update:
+        comparison = compare_survey(
+            series, case, ["mechanical"], (), max_workers=2, progress=update
+        )
     return comparison, structure_positions(preset.catenary, None)
 
 
@@ -213,6 +229,16 @@ def run(args) -> int:
         settings = dataclasses.replace(settings, campaign_offsets_m=used_offsets or None)
     out_dir = args.out or Path("reports") / survey_stem(args.survey) / f"report-{year}"
     check_writable(out_dir, args.survey)
+    store = None
+    if args.simulation_cache is not None:
+        if model_request is None:
+            raise InputError(
+                "--simulation-cache: keeps the model comparison's simulations; give "
+                "--preset, --speed-kmh, --passes-per-day (or -year) and --current-a"
+            )
+        from cwa.compare.simulation_store import open_store
+
+        store = open_store(args.simulation_cache, out_dir, args.survey)
 
     findings = analyze_survey(survey, settings)
     source = ReportInput(
@@ -222,7 +248,7 @@ def run(args) -> int:
         created_utc=dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),
         model_request=model_request,
     )
-    comparison, structure = _comparison(findings, model_request)
+    comparison, structure = _comparison(findings, model_request, store, args.quiet)
     report = build_report(
         findings,
         settings,

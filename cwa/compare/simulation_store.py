@@ -1,4 +1,4 @@
-"""Simulations kept on disk between runs (``cwa compare --simulation-cache DIR``).
+"""Simulations kept on disk between runs (``--simulation-cache DIR``).
 
 A comparison of a real line runs hundreds of simulations; the next comparison of the
 same survey and line with another effect added runs the same ones again. A store is a
@@ -9,6 +9,7 @@ an outcome computed by other code is never taken. The folder carries a cwa manif
 as every folder cwa writes into does (:mod:`cwa.outputs`); each file is written aside
 and moved into place whole, so an interrupted run leaves only complete outcomes.
 Files hold plain arrays (read without pickle).
+``cwa compare`` and ``cwa report`` (its model comparison) take the same folder.
 """
 
 from __future__ import annotations
@@ -87,7 +88,7 @@ class SimulationStore:
                     {
                         "tool": "cwa",
                         "version": __version__,
-                        "command": "compare --simulation-cache",
+                        "command": "--simulation-cache of cwa compare and cwa report",
                         "created_utc": created,
                         "contents": "one simulated pass per .npz, by the digest of its inputs",
                     },
