@@ -335,6 +335,16 @@ def findings_to_dict(findings: list[SeriesFindings], settings: AnalysisSettings)
                         str(y): {"estimated_shift_m": _num(m, 4), "correlation": _num(c, 4)}
                         for y, (m, c) in a.given_mismatch.items()
                     },
+                    # given offsets farther from the estimate than a moving pattern explains
+                    "given_distance": {
+                        str(y): {
+                            "estimated_shift_m": _num(m, 4),
+                            "correlation": _num(c, 4),
+                            "allowed_m": _num(d, 4),
+                            "mean_loss_since_reference_mm": _num(loss, 4),
+                        }
+                        for y, (m, c, d, loss) in a.given_distance.items()
+                    },
                     "flat_years": [int(y) for y in a.flat_years],
                 },
                 "missing_bins": gaps,

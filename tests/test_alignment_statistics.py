@@ -8,6 +8,8 @@ import pytest
 
 from cwa.analysis.alignment import (
     FAR_MATCH_MARGIN,
+    GIVEN_DISTANCE_BASE_M,
+    GIVEN_DISTANCE_M_PER_MM,
     GIVEN_MISMATCH_MARGIN,
     LOW_CORRELATION,
     align_survey,
@@ -113,6 +115,28 @@ def test_a_given_offset_with_the_wrong_sign_is_named():
     (note,) = alignment_notes(series)
     assert note.startswith("alignment of 2023: the offset given (2023:1.3)")
     assert doubtful_years(series) == [2023]
+
+
+@pytest.mark.parametrize("seed", [0, 3])
+def test_a_given_offset_half_a_bin_off_is_named_on_a_lightly_worn_wire(seed):
+    # 0.25 m off costs the example surveys only 0.16-0.18 in correlation, below the
+    # margin; but their pattern wears in place, so the estimate lands within 0.04 m of
+    # the true offset, and 0.25 m is farther than a moving pattern explains at their
+    # 0.09 mm of loss a year (0.1 + 0.5 × 0.09 = 0.145 m for 2022).
+    df, truth = make_example_survey(seed=seed)
+    right = {y: s for y, s in truth.shift_m.items() if y != 2021}
+    assert alignment_notes(align_survey(_tidy(df), known_shift_m=right)[0]) == []
+    series = align_survey(_tidy(df), known_shift_m={**right, 2022: right[2022] + 0.25})[0]
+    assert series.shift_m[2022] == right[2022] + 0.25  # used as given
+    assert series.given_mismatch == {} and set(series.given_distance) == {2022}
+    estimate_m, _, allowed_m, loss_mm = series.given_distance[2022]
+    assert estimate_m == pytest.approx(right[2022], abs=0.04)
+    assert loss_mm == pytest.approx(0.09, abs=0.02)
+    assert allowed_m == pytest.approx(GIVEN_DISTANCE_BASE_M + GIVEN_DISTANCE_M_PER_MM * loss_mm)
+    (note,) = alignment_notes(series)
+    assert note.startswith(f"alignment of 2022: the offset given (2022:{right[2022] + 0.25:g})")
+    assert "check the value given" in note
+    assert doubtful_years(series) == [2022]
 
 
 def test_a_flat_reference_campaign_is_named_not_taken_for_an_alignment():

@@ -39,6 +39,19 @@ FAR_MATCH_MARGIN = 0.2
 #: a sign): on the fifteen trial surveys the estimate beats the true offsets by at most
 #: 0.145, where heavy one-way wear moves the pattern (docs/noise-floor.md §1).
 GIVEN_MISMATCH_MARGIN = 0.3
+#: A given offset is also named when it lies farther from the estimate than
+#: GIVEN_DISTANCE_BASE_M + GIVEN_DISTANCE_M_PER_MM × the campaign's mean loss since the
+#: reference campaign [m], [m/mm]. Where the pattern wears in place the estimate lands
+#: within 0.04 m of the true offset (example surveys; both-ways trial surveys within
+#: 0.033 m); heavy one-way wear moves the pattern, and the estimate with it, by up to
+#: 0.42 m per mm of that loss (0.08–0.10 on the null line, 0.19–0.42 on the other
+#: one-way trial surveys, measured 2026-12-24). On the example surveys this catches an
+#: offset half a bin off, which the correlation margin above does not (it costs them
+#: 0.16–0.18 in correlation): 11 of 12 such typos (seeds 0–5, 2022 and 2024). The 21
+#: trial surveys placed at their true offsets give no note; of their campaigns given
+#: 0.25 or 0.5 m off, the two rules name 13 and 49 of 63.
+GIVEN_DISTANCE_BASE_M = 0.1
+GIVEN_DISTANCE_M_PER_MM = 0.5
 #: Below this correlation at the offset used, a campaign's offset is reported as
 #: doubtful: campaigns of one wire correlate 0.72–0.98 on the trial surveys and
 #: 0.80–0.89 on the example ones; unrelated profiles of 600 m reach about 0.1–0.2.
@@ -93,6 +106,11 @@ class AlignedSeries:
     given_mismatch : dict of int to (float, float)
         Campaigns of ``given_years`` whose estimated offset correlates better than the
         given one by :data:`GIVEN_MISMATCH_MARGIN`: the estimate [m] and its correlation.
+    given_distance : dict of int to (float, float, float, float)
+        Other campaigns of ``given_years`` whose given offset lies farther from the
+        estimate than a worn pattern moving along the wire explains
+        (:data:`GIVEN_DISTANCE_M_PER_MM`): the estimate [m], its correlation, the
+        distance allowed [m] and the campaign's mean loss since the reference [mm].
     flat_years : tuple of int
         Campaigns with no texture to correlate on the grid (a new wire measured to the
         coach's resolution, say): no offset could be estimated against or for them.
@@ -117,6 +135,7 @@ class AlignedSeries:
     mirror_match: dict = field(default_factory=dict)
     flat_years: tuple[int, ...] = ()
     given_mismatch: dict = field(default_factory=dict)
+    given_distance: dict = field(default_factory=dict)
     max_shift_m: float = DEFAULT_MAX_SHIFT_M
 
     def thickness(self, kind: str) -> np.ndarray:
@@ -358,6 +377,7 @@ def align_series(
     far: dict[int, tuple[float, float]] = {}
     mirror: dict[int, tuple[float, float]] = {}
     mismatch: dict[int, tuple[float, float]] = {}
+    given_estimate: dict[int, tuple[float, float]] = {}
     for y in years:
         y = int(y)
         if y == ref_year:
@@ -373,6 +393,8 @@ def align_series(
             estimate = _refined_shift(prof, pos, y, max_shift_m)
             if estimate[1] >= corr[y] + GIVEN_MISMATCH_MARGIN:
                 mismatch[y] = estimate
+            elif not _flat(prof):
+                given_estimate[y] = estimate
             continue
         prof, _ = resample_to_grid(pos, profile(y), min_by_year[y], ref_grid, dx)
         if _flat(prof):
@@ -403,6 +425,16 @@ def align_series(
             positions_by_year[y] + shift[y], avg_by_year[y], min_by_year[y], grid, dx
         )
     epochs = np.array([float(epoch_by_year[int(y)]) if epoch_by_year else float(y) for y in years])
+    distance: dict[int, tuple[float, float, float, float]] = {}
+    if ref_year not in flat:
+        row = {int(y): i for i, y in enumerate(years)}
+        for y, (estimate_m, estimate_corr) in given_estimate.items():
+            i, i_ref = row[y], row[ref_year]
+            kind = avg if np.isfinite(avg[i] - avg[i_ref]).any() else mn
+            loss_mm = max(float(np.nanmean(kind[i_ref] - kind[i])), 0.0)
+            allowed_m = GIVEN_DISTANCE_BASE_M + GIVEN_DISTANCE_M_PER_MM * loss_mm
+            if abs(shift[y] - estimate_m) > allowed_m:
+                distance[y] = (estimate_m, estimate_corr, allowed_m, loss_mm)
     return AlignedSeries(
         section=section,
         wire=wire,
@@ -420,6 +452,7 @@ def align_series(
         mirror_match={y: (float(a), float(c)) for y, (a, c) in mirror.items()},
         flat_years=tuple(sorted(flat)),
         given_mismatch={y: (float(a), float(c)) for y, (a, c) in mismatch.items()},
+        given_distance={y: tuple(float(v) for v in d) for y, d in distance.items()},
         max_shift_m=float(max_shift_m),
         reported={
             int(y): (
@@ -445,7 +478,7 @@ def doubtful_years(series: AlignedSeries) -> list[int]:
         if peak < LOW_CORRELATION and y not in series.given_years and y not in unplaced
     }
     named = set(series.far_match) | set(series.mirror_match) | set(series.given_mismatch)
-    return sorted(named | low)
+    return sorted(named | set(series.given_distance) | low)
 
 
 def alignment_notes(series: AlignedSeries) -> list[str]:
@@ -457,6 +490,18 @@ def alignment_notes(series: AlignedSeries) -> list[str]:
             f"correlates only {series.correlation[year]:.2f} with the "
             f"{series.reference_year} campaign's texture, where {estimate_m:+.2f} m would "
             f"correlate {estimate_corr:.2f}: check the value given (a typo, or the sign?)"
+        )
+    for year, (estimate_m, estimate_corr, allowed_m, loss_mm) in sorted(
+        series.given_distance.items()
+    ):
+        notes.append(
+            f"alignment of {year}: the offset given ({year}:{series.shift_m[year]:g}) lies "
+            f"{abs(series.shift_m[year] - estimate_m):.2f} m from where its texture matches "
+            f"the {series.reference_year} campaign's best ({estimate_m:+.2f} m, correlation "
+            f"{estimate_corr:.2f} against {series.correlation[year]:.2f}); a worn pattern "
+            f"moving along the wire explains at most {allowed_m:.2f} m at its "
+            f"{loss_mm:.2f} mm mean loss since {series.reference_year}: check the value "
+            "given (a typo?)"
         )
     for year, (centre_m, back_corr) in sorted(series.mirror_match.items()):
         notes.append(
@@ -479,6 +524,7 @@ def alignment_notes(series: AlignedSeries) -> list[str]:
             f"{year}:{far_m:.2f}"
         )
     named = set(series.far_match) | set(series.mirror_match) | set(series.given_mismatch)
+    named |= set(series.given_distance)
     doubtful = doubtful_years(series)
     if series.reference_year in series.flat_years:
         estimated = [y for y in doubtful if y not in named]
