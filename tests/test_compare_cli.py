@@ -392,11 +392,12 @@ def test_a_simulation_cache_makes_a_rerun_with_another_effect_simulate_nothing(
         _run(capsys, [*argv, "--out", str(tmp_path / "other")])
 
 
-@pytest.mark.parametrize("where", ["foreign", "inside_out", "under_a_file", "bad_run"])
+@pytest.mark.parametrize("where", ["foreign", "inside_out", "under_a_file", "the_input", "bad_run"])
 def test_a_simulation_cache_is_refused_where_it_is_not_cwa_s(case_files, tmp_path, capsys, where):
     # and a run refused before its first simulation leaves no cache folder behind
     out = tmp_path / "out"
     places = {"foreign": tmp_path / "mine", "inside_out": out / "sims"}
+    places["the_input"] = case_files / "survey.csv"
     places["under_a_file"] = tmp_path / "notes.txt" / "sims"
     cache = places.get(where, tmp_path / "new")
     if where == "foreign":
@@ -416,5 +417,7 @@ def test_a_simulation_cache_is_refused_where_it_is_not_cwa_s(case_files, tmp_pat
         assert sorted(p.name for p in cache.iterdir()) == ["notes.txt"]
     elif where == "under_a_file":
         assert cache.parent.read_text() == "my own file"
+    elif where == "the_input":
+        assert "is the input" in err and cache.is_file()
     else:
         assert not cache.exists()

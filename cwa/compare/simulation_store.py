@@ -184,6 +184,8 @@ def open_store(folder: str | Path, out_dir: str | Path, inputs) -> SimulationSto
         )
     for inp in inputs:
         p = Path(inp).resolve()
-        if p == resolved or resolved in p.parents:
+        if p == resolved:
+            raise InputError(f"--simulation-cache {folder}: is the input {inp}, not a folder")
+        if resolved in p.parents:
             raise InputError(f"--simulation-cache {folder}: holds the input {inp}")
     return SimulationStore(folder)
