@@ -19,8 +19,8 @@ from cwa.analysis.alignment import (
     DEFAULT_MAX_SHIFT_M,
     AlignedSeries,
     align_survey,
-    alignment_notes,
 )
+from cwa.analysis.alignment_notes import alignment_notes
 from cwa.analysis.gaps import DEFAULT_MAX_GAP_M, bridge_gaps, fill_short_gaps
 from cwa.analysis.irregularities import Irregularity, find_irregularities
 from cwa.analysis.spectrum import (

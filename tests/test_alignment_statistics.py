@@ -11,12 +11,10 @@ from cwa.analysis.alignment import (
     GIVEN_DISTANCE_BASE_M,
     GIVEN_DISTANCE_M_PER_MM,
     GIVEN_MISMATCH_MARGIN,
-    LOW_CORRELATION,
     align_survey,
-    alignment_notes,
-    doubtful_years,
     resample_to_grid,
 )
+from cwa.analysis.alignment_notes import LOW_CORRELATION, alignment_notes, doubtful_years
 from cwa.analysis.statistics import box_statistics, trend, yearly_statistics
 from cwa.errors import InputError
 from cwa.example_data import make_example_survey

@@ -10,8 +10,9 @@ differencing.
 
 The search covers a few metres of GPS error. A campaign that matches the reference far
 better beyond it, or with its positions reversed, or hardly at all, is not moved but
-named (:func:`alignment_notes`): each of those places it wrongly, and a misplaced
-campaign shows in the results only as ghost irregularities and odd losses.
+recorded, and :mod:`cwa.analysis.alignment_notes` names it: each of those places it
+wrongly, and a misplaced campaign shows in the results only as ghost irregularities and
+odd losses.
 
 Resampling by overlap keeps decisions conservative: a new bin's average is the
 overlap-weighted mean of the old bins it covers, and its minimum is the lowest
@@ -20,7 +21,6 @@ minimum of the old bins it overlaps, so a thin spot is never diluted by resampli
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
@@ -52,10 +52,6 @@ GIVEN_MISMATCH_MARGIN = 0.3
 #: 0.25 or 0.5 m off, the two rules name 13 and 49 of 63.
 GIVEN_DISTANCE_BASE_M = 0.1
 GIVEN_DISTANCE_M_PER_MM = 0.5
-#: Below this correlation at the offset used, a campaign's offset is reported as
-#: doubtful: campaigns of one wire correlate 0.72–0.98 on the trial surveys and
-#: 0.80–0.89 on the example ones; unrelated profiles of 600 m reach about 0.1–0.2.
-LOW_CORRELATION = 0.3
 #: Running-median window [m] removed before correlating: keeps the local texture,
 #: drops the slow wear trend that differs from year to year.
 DETREND_WINDOW_M = 15.0
@@ -463,97 +459,6 @@ def align_series(
             for y in years
         },
     )
-
-
-def doubtful_years(series: AlignedSeries) -> list[int]:
-    """Campaigns :func:`alignment_notes` warns of: probably placed at a wrong offset.
-
-    A flat campaign other than the reference is not among them: with no texture, its
-    offset hardly changes the losses it enters (its note says it was not estimated).
-    """
-    unplaced = set(series.flat_years) - {series.reference_year}
-    low = {
-        y
-        for y, peak in series.correlation.items()
-        if peak < LOW_CORRELATION and y not in series.given_years and y not in unplaced
-    }
-    named = set(series.far_match) | set(series.mirror_match) | set(series.given_mismatch)
-    return sorted(named | set(series.given_distance) | low)
-
-
-def alignment_notes(series: AlignedSeries) -> list[str]:
-    """Warnings on the campaign offsets of ``series``, one line each (``alignment of``)."""
-    notes = []
-    for year, (estimate_m, estimate_corr) in sorted(series.given_mismatch.items()):
-        notes.append(
-            f"alignment of {year}: the offset given ({year}:{series.shift_m[year]:g}) "
-            f"correlates only {series.correlation[year]:.2f} with the "
-            f"{series.reference_year} campaign's texture, where {estimate_m:+.2f} m would "
-            f"correlate {estimate_corr:.2f}: check the value given (a typo, or the sign?)"
-        )
-    for year, (estimate_m, estimate_corr, allowed_m, loss_mm) in sorted(
-        series.given_distance.items()
-    ):
-        notes.append(
-            f"alignment of {year}: the offset given ({year}:{series.shift_m[year]:g}) lies "
-            f"{abs(series.shift_m[year] - estimate_m):.2f} m from where its texture matches "
-            f"the {series.reference_year} campaign's best ({estimate_m:+.2f} m, correlation "
-            f"{estimate_corr:.2f} against {series.correlation[year]:.2f}); a worn pattern "
-            f"moving along the wire explains at most {allowed_m:.2f} m at its "
-            f"{loss_mm:.2f} mm mean loss since {series.reference_year}: check the value "
-            "given (a typo?)"
-        )
-    for year, (centre_m, back_corr) in sorted(series.mirror_match.items()):
-        notes.append(
-            f"alignment of {year}: its positions seem to run the other way: with "
-            f"{centre_m:.1f} m − position its texture matches the {series.reference_year} "
-            f"campaign with correlation {back_corr:.2f}, against {series.correlation[year]:.2f}"
-            f" at the {series.shift_m[year]:+.2f} m used; its losses and irregularities are "
-            f"then wrong. Give that campaign's positions as {centre_m:.1f} − position_m"
-        )
-    for year, (far_m, far_corr) in sorted(series.far_match.items()):
-        if year in series.mirror_match:
-            continue
-        notes.append(
-            f"alignment of {year}: its texture matches the {series.reference_year} campaign "
-            f"far better {far_m:+.2f} m away (correlation {far_corr:.2f}) than anywhere "
-            f"within the ±{series.max_shift_m:g} m searched (best {series.correlation[year]:.2f}"
-            f" at {series.shift_m[year]:+.2f} m, which is used): its positions are probably "
-            f"off by more than the search; its losses and irregularities are then wrong. "
-            f"Rerun with --max-shift-m {math.ceil(abs(far_m) + 1.0)} or --campaign-offset "
-            f"{year}:{far_m:.2f}"
-        )
-    named = set(series.far_match) | set(series.mirror_match) | set(series.given_mismatch)
-    named |= set(series.given_distance)
-    doubtful = doubtful_years(series)
-    if series.reference_year in series.flat_years:
-        estimated = [y for y in doubtful if y not in named]
-        if estimated:
-            notes.append(
-                f"alignment of {', '.join(map(str, estimated))}: not estimated: the reference "
-                f"campaign {series.reference_year} is flat (no texture to correlate, as a new "
-                "wire measured to the coach's resolution), so the offsets stay 0 m; give "
-                "--campaign-offset, or align on a later campaign (--reference-year)"
-            )
-        named |= set(estimated)
-    for year in series.flat_years:
-        if year != series.reference_year and year not in named and year not in series.given_years:
-            notes.append(
-                f"alignment of {year}: not estimated: the campaign is flat (no texture to "
-                "correlate), so its offset stays 0 m, which hardly matters to its losses; "
-                "give --campaign-offset if it is known"
-            )
-            named.add(year)
-    for year in doubtful:
-        if year not in named:
-            peak = series.correlation[year]
-            notes.append(
-                f"alignment of {year}: its texture correlates only {peak:.2f} with the "
-                f"{series.reference_year} campaign's at the {series.shift_m[year]:+.2f} m "
-                "found, so that offset is doubtful (was the wire replaced, or do the "
-                "positions come from another stretch?)"
-            )
-    return notes
 
 
 def align_survey(

@@ -41,7 +41,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cwa.analysis.alignment import AlignedSeries, alignment_notes, doubtful_years
+from cwa.analysis.alignment import AlignedSeries
+from cwa.analysis.alignment_notes import alignment_notes, doubtful_years
 from cwa.compare.alignment_check import (
     OFFSET_REMEDY,
     checked_floor_notes,
@@ -174,7 +175,7 @@ class Comparison:
         The same over all pairs [mm].
     doubtful_years : tuple of int
         Campaigns the alignment probably placed at a wrong offset
-        (:func:`cwa.analysis.alignment.doubtful_years`): the losses they enter are wrong,
+        (:func:`cwa.analysis.alignment_notes.doubtful_years`): the losses they enter are wrong,
         and so may every score built on them.
     """
 
