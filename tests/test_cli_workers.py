@@ -14,6 +14,7 @@ TRAFFIC = ["--speed-kmh", "200", "--passes-per-day", "100"]
 COMMANDS = {
     "analyze": ["analyze", str(EXAMPLE)],
     "compare": ["compare", str(EXAMPLE), "--preset", "dutch-1.5kv", *TRAFFIC],
+    "report": ["report", str(EXAMPLE), "--preset", "dutch-1.5kv", *TRAFFIC],
     "evolve": [
         "evolve",
         "--preset",

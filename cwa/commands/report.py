@@ -15,6 +15,7 @@ from cwa.commands._offsets import (
     check_campaign_offsets,
 )
 from cwa.commands._surveys import add_survey_files_argument, survey_stem
+from cwa.commands._workers import add_workers_argument, checked_workers
 from cwa.errors import InputError
 
 HELP = "Write the yearly report (report.html and report.pdf) of a thickness survey."
@@ -96,6 +97,7 @@ def add_arguments(p) -> None:
         help="keep the comparison's simulations in DIR and take those run before from it "
         "(the folder of cwa compare --simulation-cache serves both)",
     )
+    add_workers_argument(p, "analysing series and running the model comparison's simulations")
     p.add_argument("--quiet", action="store_true", help="no progress or summary on the terminal")
 
 
@@ -147,11 +149,12 @@ def _restricted(survey, year: int | None):
     return kept, year, tuple(years)
 
 
-def _comparison(findings, request: dict | None, store=None, quiet: bool = False):
+def _comparison(findings, request: dict | None, store=None, quiet: bool = False, workers: int = 2):
     """``cwa compare`` on the first series when the request is complete, else (None, None).
 
     ``store`` (:class:`cwa.compare.simulation_store.SimulationStore`) keeps the
-    simulations for the next run; a progress bar shows them unless ``quiet``.
+    simulations for the next run; a progress bar shows them unless ``quiet``; ``workers``
+    processes run them.
     """
     # The request is keyed by option ("--speed-kmh"), as the appendix shows it.
     request = {k.lstrip("-").replace("-", "_"): v for k, v in (request or {}).items()}
@@ -194,7 +197,7 @@ def _comparison(findings, request: dict | None, store=None, quiet: bool = False)
     )
     with simulations_kept_in(store), simulation_progress("report", quiet=quiet) as update:
         comparison = compare_survey(
-            series, case, ["mechanical"], (), max_workers=2, progress=update
+            series, case, ["mechanical"], (), max_workers=workers, progress=update
         )
     return comparison, structure_positions(preset.catenary, None)
 
@@ -210,6 +213,7 @@ def run(args) -> int:
     from cwa.survey import read_surveys
 
     t0 = time.perf_counter()
+    workers = checked_workers(args.workers)
     model_request = _model_request(args)
     settings = analysis_settings_from_args(args)
     if args.figures < 0:
@@ -240,7 +244,7 @@ def run(args) -> int:
 
         store = open_store(args.simulation_cache, out_dir, args.survey)
 
-    findings = analyze_survey(survey, settings)
+    findings = analyze_survey(survey, settings, workers=workers)
     source = ReportInput(
         files=tuple((p.name, sha256_of(p)) for p in args.survey),
         year=year,
@@ -248,7 +252,7 @@ def run(args) -> int:
         created_utc=dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),
         model_request=model_request,
     )
-    comparison, structure = _comparison(findings, model_request, store, args.quiet)
+    comparison, structure = _comparison(findings, model_request, store, args.quiet, workers)
     report = build_report(
         findings,
         settings,
