@@ -207,7 +207,9 @@ def test_known_offsets_apply_to_the_series_that_have_the_year():
     assert 2024 not in series[1].shift_m
 
 
-@pytest.mark.parametrize("known", [{2021: 0.5}, {2030: 0.0}, {2022: float("nan")}])
+@pytest.mark.parametrize(
+    "known", [{2021: 0.5}, {2030: 0.0}, {2022: float("nan")}, {2022: 700.0}, {2023: -650.0}]
+)
 def test_bad_known_offsets_are_refused(known):
     df, _ = make_example_survey(seed=4)
     with pytest.raises(InputError):

@@ -88,6 +88,8 @@ def test_analyze_places_given_campaigns_at_their_offsets_and_estimates_the_rest(
         (["2022=0.4"], "expected YEAR:METRES"),
         (["2030:0.4"], "no campaign 2030"),
         (["2021:0.4"], "2021 is the reference campaign"),
+        # 700 mm typed as metres puts the 600 m campaign beside the wire, not on it
+        (["2022:700"], "puts that campaign at 700.0 to 1299.5 m, off the reference campaign"),
     ],
 )
 @pytest.mark.parametrize("command", ["analyze", "report"])

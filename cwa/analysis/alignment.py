@@ -318,6 +318,12 @@ def align_series(
     Returns
     -------
     AlignedSeries
+
+    Raises
+    ------
+    InputError
+        A known offset for the reference or an unsurveyed year, not finite, or one that
+        puts its campaign wholly off the reference campaign (a value in mm, say).
     """
     years = np.array(sorted(positions_by_year), dtype=int)
     ref_year = int(years[0]) if reference_year is None else int(reference_year)
@@ -381,6 +387,14 @@ def align_series(
             continue
         pos = positions_by_year[y]
         if y in known:
+            lo, hi = pos.min() + known[y], pos.max() + known[y]
+            if hi < ref_pos.min() - 0.5 * dx or lo > ref_pos.max() + 0.5 * dx:
+                raise InputError(
+                    f"offset given for {y} ({y}:{known[y]:g}) puts that campaign at "
+                    f"{lo:.1f} to {hi:.1f} m, off the reference campaign {ref_year} "
+                    f"({ref_pos.min():.1f} to {ref_pos.max():.1f} m); expected the metres to add "
+                    "to its reported positions (an offset in mm?)"
+                )
             shift[y] = known[y]
             prof, _ = resample_to_grid(pos + shift[y], profile(y), min_by_year[y], ref_grid, dx)
             corr[y] = _correlation_at_zero_lag(ref_profile, prof, dx)
@@ -427,7 +441,10 @@ def align_series(
         for y, (estimate_m, estimate_corr) in given_estimate.items():
             i, i_ref = row[y], row[ref_year]
             kind = avg if np.isfinite(avg[i] - avg[i_ref]).any() else mn
-            loss_mm = max(float(np.nanmean(kind[i_ref] - kind[i])), 0.0)
+            since = kind[i_ref] - kind[i]
+            if not np.isfinite(since).any():
+                continue  # no bin measured in both: nothing to weigh the distance by
+            loss_mm = max(float(np.nanmean(since)), 0.0)
             allowed_m = GIVEN_DISTANCE_BASE_M + GIVEN_DISTANCE_M_PER_MM * loss_mm
             if abs(shift[y] - estimate_m) > allowed_m:
                 distance[y] = (estimate_m, estimate_corr, allowed_m, loss_mm)
