@@ -82,7 +82,7 @@ campaigns 0.001–0.033 m off the wire. Nulls both ways (seeds 601–605): error
 model speeds steady_arm_mass was significant on 603, 604 and 605).
 
 Measured on 2026-12-15 (2 workers, 715 s in all; 819 s in an earlier run beside other
-work), with part 3 of the noise floor on one-sided steps (:mod:`cwa.compare.scores`),
+work), with part 3 of the noise floor on one-sided steps (:mod:`cwa.compare.noise_floor`),
 held-out RMSE before → after adding the hidden effect, noise floor of the held-out pair,
 RMSE against the truth over the same bins (those the held-out pair measures; until
 2026-12-15 over every bin where the truth is on the grid, which moved the figures below

@@ -59,11 +59,11 @@ Measured on the three preset scenarios of ``tests/test_synth_presets.py`` with t
 seeds each (the test's and the test's + 100; Dutch line; C440 with contact loss and 30 %
 reversed traffic; Dutch line with two pantographs): the RMS of (measured − true) yearly
 average-thickness loss after alignment is 0.99–1.10 × the noise floor of
-:func:`cwa.compare.scores.yearly_loss_noise_floor` (0.97–1.17 × pair by pair), and
+:func:`cwa.compare.noise_floor.yearly_loss_noise_floor` (0.97–1.17 × pair by pair), and
 :func:`cwa.analysis.alignment.align_survey` recovers the campaign offsets within 0.08 m.
 Much heavier wear (the hidden-effect trials) moves the worn pattern along the wire,
 which the alignment follows and the floor cannot see (see
-:mod:`cwa.compare.scores`).
+:mod:`cwa.compare.noise_floor`).
 A four-year survey takes 8–18 s with two worker processes.
 """
 

@@ -10,7 +10,7 @@ every other effect of the catalogue a candidate. It reports:
   noise-free yearly loss with it minus without it. The *twin* truth without it has the
   same seed and the same random draws (:func:`twin_of`), so the difference is the
   effect alone;
-* the **noise floor** of the survey (:func:`cwa.compare.scores.yearly_loss_noise_floor`),
+* the **noise floor** of the survey (:func:`cwa.compare.noise_floor.yearly_loss_noise_floor`),
   over all pairs (against the share) and of the held-out pair (against the RMSE);
 * the **measurement error** the floor estimates, RMS of (measured − noise-free) loss,
   of the held-out pair and over all pairs, and where the alignment left each campaign
@@ -49,8 +49,9 @@ import numpy as np
 from cwa.analysis.alignment import AlignedSeries, align_survey, loss_induced_shift_m
 from cwa.compare.dynamic import dynamic_effects
 from cwa.compare.effects import builtin_effects
+from cwa.compare.noise_floor import yearly_loss_noise_floor
 from cwa.compare.run import Comparison, compare_survey
-from cwa.compare.scores import block_means, loss_scores, yearly_loss_noise_floor
+from cwa.compare.scores import block_means, loss_scores
 from cwa.compare.simulations import CompareCase
 from cwa.sim.presets import get_preset
 from cwa.survey import read_survey
@@ -166,7 +167,7 @@ class TrialResult:
         ``offset_error_m`` the worn pattern's movement explains.
     floor_with_loss_offsets_mm : float
         The noise floor over every pair with ``loss_offset_m`` as further misalignments
-        (:func:`cwa.compare.scores.yearly_loss_noise_floor`) [mm]: the floor with the
+        (:func:`cwa.compare.noise_floor.yearly_loss_noise_floor`) [mm]: the floor with the
         alignment error it cannot see from the thickness supplied.
     comparison : Comparison
     seconds : float

@@ -1,7 +1,7 @@
 """The alignment error a loss alone causes (cwa.analysis.alignment.loss_induced_shift_m).
 
 Under heavy wear the worn pattern moves along the wire from year to year and the
-correlation alignment follows it (cwa.compare.scores, "Where it falls short"). These
+correlation alignment follows it (cwa.compare.noise_floor, "Where it falls short"). These
 tests plant a pattern that moves by known distances and check that the function gives
 the offsets the alignment itself gives the measured campaigns.
 """

@@ -67,7 +67,7 @@ def test_analyze_places_given_campaigns_at_their_offsets_and_estimates_the_rest(
     assert alignment["given_years"] == [2023]
     assert alignment["shift_m"]["2023"] == pytest.approx(given, abs=1e-4)
     # the others are still estimated, within the alignment's precision on this light
-    # wear (≈ 0.02 m RMS, cwa.compare.scores; 0.025 m is its assumed uncertainty)
+    # wear (≈ 0.02 m RMS, cwa.compare.noise_floor; 0.025 m is its assumed uncertainty)
     for year, truth in zip((2022, 2024), (SHIFTS_M[1], SHIFTS_M[3]), strict=True):
         assert alignment["shift_m"][str(year)] == pytest.approx(truth, abs=0.05)
     assert findings["settings"]["campaign_offsets_m"] == {

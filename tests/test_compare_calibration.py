@@ -14,7 +14,8 @@ from cwa.compare.calibration import (
     rank_candidates,
     spatial_cv_rmse,
 )
-from cwa.compare.scores import yearly_loss_mm, yearly_loss_noise_floor
+from cwa.compare.noise_floor import yearly_loss_noise_floor
+from cwa.compare.scores import yearly_loss_mm
 
 N_INTERVALS = 4
 X_M = np.arange(1200) * 0.5

@@ -11,6 +11,7 @@ from cwa.compare.locations import (
     structure_positions,
     survey_location_classes,
 )
+from cwa.compare.noise_floor import yearly_loss_noise_floor
 from cwa.compare.residuals import (
     effective_bins,
     residual_by_class,
@@ -20,7 +21,7 @@ from cwa.compare.residuals import (
     standard_quantities,
     white_noise_psd_mm2_m,
 )
-from cwa.compare.scores import yearly_loss_mm, yearly_loss_noise_floor
+from cwa.compare.scores import yearly_loss_mm
 
 X_M = np.arange(1200) * 0.5
 NOISE_MM = 0.04

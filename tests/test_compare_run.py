@@ -18,14 +18,9 @@ from cwa.compare.alignment_check import (
 )
 from cwa.compare.dynamic import dynamic_effects, is_dynamic
 from cwa.compare.effects import builtin_effects
+from cwa.compare.noise_floor import offsets_since_reference, yearly_loss_noise_floor
 from cwa.compare.run import MIN_TRAINING_BINS, compare_survey
-from cwa.compare.scores import (
-    block_means,
-    loss_scores,
-    offsets_since_reference,
-    yearly_loss_mm,
-    yearly_loss_noise_floor,
-)
+from cwa.compare.scores import block_means, loss_scores, yearly_loss_mm
 from cwa.compare.simulations import (
     CompareCase,
     interval_conditions,

@@ -5,7 +5,8 @@ import pytest
 from test_resampling_error import binned_pair
 
 from cwa.analysis.alignment import align_series
-from cwa.compare.scores import block_means, loss_scores, yearly_loss_mm, yearly_loss_noise_floor
+from cwa.compare.noise_floor import yearly_loss_noise_floor
+from cwa.compare.scores import block_means, loss_scores, yearly_loss_mm
 from cwa.errors import InputError
 from cwa.example_data import make_example_survey
 

@@ -14,7 +14,7 @@ The criteria are the issue's, untouched:
   noise floor, and against the noise-free truth by ≥ 60 %.
 
 The premise is checked against the noise floor, as the issue words it. Since
-2026-12-15 the floor (:mod:`cwa.compare.scores`) estimates the resampling error bin by
+2026-12-15 the floor (:mod:`cwa.compare.noise_floor`) estimates the resampling error bin by
 bin and assumes 0.025 m of offset uncertainty; it is the measurement error (0.90–1.03
 of it) on the surveys whose worn pattern stays on the wire (arcing, joule,
 running_direction), but on the others, heavily worn one way, the worn pattern moves
@@ -60,7 +60,7 @@ as measured that day:
   0.09 mm of its 0.14 and 0.11 mm per pair on seed 501, and the floor is 1.03 of the
   actual error). Over a few bins that error cancels faster than the loss: share over
   the actual error 2.04, 2.79, 3.69 and 4.16 for 0.5, 1, 1.5 and 2 m blocks. The floor
-  of block means (:meth:`cwa.compare.scores.PairNoise.block_mean_mm`) keeps the
+  of block means (:meth:`cwa.compare.noise_floor.PairNoise.block_mean_mm`) keeps the
   coherent parts' signs so that they cancel as the error does; it is 1.04, 1.17, 0.93
   and 1.00 of the actual error at those lengths on seed 501. On seeds 520–524 at
   1.5 m the share is 3.5–4.9× the floor and the effect is first and significant on all
@@ -294,7 +294,7 @@ def test_what_the_floor_misses_on_heavy_wear_is_the_worn_pattern_moving(name):
     them as further misalignments the floor must match the whole survey's measurement
     error within the issue's 20 % (measured 0.90–1.18×). The floor itself cannot
     use them: they need the noise-free loss, which a survey does not have (see
-    cwa.compare.scores). Where the pattern stays (arcing, joule, running_direction) the
+    cwa.compare.noise_floor). Where the pattern stays (arcing, joule, running_direction) the
     offsets are near 0 and the floor is the error either way.
     """
     result = _null(int(name[4:])) if name.startswith("null") else _result(name)

@@ -12,7 +12,8 @@ import pytest
 
 from cwa.analysis.alignment import align_survey
 from cwa.analyze import analyze_survey
-from cwa.compare.scores import yearly_loss_mm, yearly_loss_noise_floor
+from cwa.compare.noise_floor import yearly_loss_noise_floor
+from cwa.compare.scores import yearly_loss_mm
 from cwa.sim.presets import get_preset
 from cwa.survey import read_survey
 from cwa.synth import TruthSettings, synthesize_survey

@@ -54,6 +54,7 @@ from cwa.compare.locations import (
     structure_positions,
     survey_location_classes,
 )
+from cwa.compare.noise_floor import NoiseFloor, PairNoise, yearly_loss_noise_floor
 from cwa.compare.periodicity import (
     Periodicity,
     SpanPeriodicity,
@@ -73,14 +74,7 @@ from cwa.compare.residuals import (
     white_noise_psd_mm2_m,
 )
 from cwa.compare.run import Comparison, compare_survey
-from cwa.compare.scores import (
-    LossScores,
-    NoiseFloor,
-    PairNoise,
-    loss_scores,
-    yearly_loss_mm,
-    yearly_loss_noise_floor,
-)
+from cwa.compare.scores import LossScores, loss_scores, yearly_loss_mm
 from cwa.compare.simulations import CompareCase
 from cwa.compare.summary import diagnosis_dict, summary_lines
 

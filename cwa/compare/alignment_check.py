@@ -1,7 +1,7 @@
 """A check of the survey's alignment against the base model's forecast of each campaign.
 
 Under heavy one-way wear the worn pattern moves downstream from year to year and the
-correlation alignment follows it (:mod:`cwa.compare.scores`). The base model's
+correlation alignment follows it (:mod:`cwa.compare.noise_floor`). The base model's
 forecast of each campaign carries that movement as the model sees it; where a
 campaign lines up away from where the alignment put it, the comparison says so, and
 reports the noise floor with those offsets beside the survey's own.
@@ -14,7 +14,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from cwa.analysis.alignment import AlignedSeries, estimate_shift, resample_to_grid
-from cwa.compare.scores import NoiseFloor, offsets_since_reference
+from cwa.compare.noise_floor import NoiseFloor, offsets_since_reference
 
 #: Gap between the alignment and the model's forecast worth a warning [m]: a fifth of
 #: the 0.5 m bin, twice what the correlation alignment achieves on a lightly worn wire.
@@ -37,7 +37,7 @@ def misplaced_campaigns(
 
     The check holds each campaign against the one before; a campaign's offset from where
     the alignment put it is their sum since the series' reference campaign, by year
-    (:func:`cwa.compare.scores.offsets_since_reference`). A flat campaign is left out:
+    (:func:`cwa.compare.noise_floor.offsets_since_reference`). A flat campaign is left out:
     with no texture, where it sits hardly changes its losses, and the check cannot
     place it either.
     """
@@ -115,7 +115,7 @@ def forecast_alignment_check(
         Offset [m] of each campaign (the second on) against the one before, both placed
         by the chain: the distance to add to its aligned positions, less the previous
         campaign's; their sum since the reference is the campaign's own offset
-        (:func:`cwa.compare.scores.offsets_since_reference`). Years the chain did not
+        (:func:`cwa.compare.noise_floor.offsets_since_reference`). Years the chain did not
         reach are left out.
     """
     dx = float(series.sampling_interval_m)

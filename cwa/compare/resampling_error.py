@@ -23,7 +23,7 @@ The interpolation is a Fourier shift of the campaign's bins (gaps bridged by str
 lines, the record reflected through its end values). The same operator carries the
 campaign's white bin error into the estimate, :func:`white_gain` times its variance;
 part 1 of the floor counts that error already, so part 2 takes its rounding share off
-(:mod:`cwa.compare.scores`).
+(:mod:`cwa.compare.noise_floor`).
 """
 
 from __future__ import annotations

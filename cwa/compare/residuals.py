@@ -3,7 +3,7 @@
 The residual is measured − predicted thickness loss [mm] per survey bin. A stretch is a
 **significant failure** when its residual, averaged over a window of ``window_m``, lies
 more than ``z`` standard errors of that window mean from zero. The standard error comes
-from the pair's measurement-error model (:class:`cwa.compare.scores.PairNoise`): white
+from the pair's measurement-error model (:class:`cwa.compare.noise_floor.PairNoise`): white
 bin errors average down, resampling and alignment errors are shared by neighbouring
 bins and are largest at steep features, so a sharp irregularity that the survey itself
 blurs is not taken for a model failure. Given only a number σ the error is taken as
@@ -35,7 +35,7 @@ from statsmodels.tsa.stattools import acf
 from cwa.analysis.gaps import bridge_gaps
 from cwa.analysis.spectrum import ARSpectrum, SpectralPeak, ar_spectrum, spectral_peaks
 from cwa.compare.locations import LOCATION_CLASSES
-from cwa.compare.scores import PairNoise
+from cwa.compare.noise_floor import PairNoise
 from cwa.errors import InputError
 
 DEFAULT_WINDOW_M = 2.0

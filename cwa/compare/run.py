@@ -77,6 +77,7 @@ from cwa.compare.locations import (
     structure_positions,
     survey_location_classes,
 )
+from cwa.compare.noise_floor import SHIFT_UNCERTAINTY_BINS, NoiseFloor, yearly_loss_noise_floor
 from cwa.compare.periodicity import SpanPeriodicity, span_periodicity
 from cwa.compare.residuals import (
     ClassStatistics,
@@ -89,13 +90,7 @@ from cwa.compare.residuals import (
     residual_spectrum,
     standard_quantities,
 )
-from cwa.compare.scores import (
-    SHIFT_UNCERTAINTY_BINS,
-    NoiseFloor,
-    block_means,
-    yearly_loss_mm,
-    yearly_loss_noise_floor,
-)
+from cwa.compare.scores import block_means, yearly_loss_mm
 from cwa.compare.search import search_effects
 from cwa.compare.simulations import (
     CompareCase,
@@ -258,7 +253,7 @@ def compare_survey(
     given_offset_uncertainty_m : float, optional
         Uncertainty [m] of the campaign offsets the user gave (``series.given_years``),
         for the noise floor; by default that of an estimated offset
-        (:data:`cwa.compare.scores.SHIFT_UNCERTAINTY_BINS`).
+        (:data:`cwa.compare.noise_floor.SHIFT_UNCERTAINTY_BINS`).
     score_block_m : float, optional
         Calibrate and score the mean loss of blocks of this length [m], a whole number
         of the survey's bins, against the noise floor of block means; by default every
