@@ -201,11 +201,12 @@ class PairNoise:
         return np.sqrt(white_var + window_coherent**2)
 
     def block_mean_mm(self, n_bins: int) -> np.ndarray:
-        """Error [mm] of the mean loss of each block of ``n_bins`` bins (:func:`block_means`).
+        """Error [mm] of the mean loss of each block of ``n_bins`` bins.
 
-        Unlike :meth:`window_mean_mm` the coherent parts keep their sign, so they
-        average down over a block as the error itself does: resampling takes from one
-        bin what it gives its neighbours, and an offset's error over a block is the
+        The blocks are those of :func:`cwa.compare.scores.block_means`. Unlike
+        :meth:`window_mean_mm` the coherent parts keep their sign, so they average down
+        over a block as the error itself does: resampling takes from one bin what it
+        gives its neighbours, and an offset's error over a block is the
         offset times the block's end-to-end step, not the sum of its steps' sizes.
         The white part is that of :meth:`window_mean_mm`; each step's white variance
         is taken off its block mean once (a block's steps telescope). With one bin a
