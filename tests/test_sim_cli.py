@@ -182,11 +182,18 @@ def test_wear_survey_must_cover_the_section(tiny, tmp_path, capsys):
     assert not out_file.exists()
 
 
-def test_wear_survey_offsets_the_force(tiny, tmp_path, capsys):
-    """A uniform 0.2 mm loss over the analysed span lowers the penetration there only."""
+def test_wear_survey_is_held_beyond_its_ends(tiny, tmp_path, capsys):
+    """A survey of the analysed span only (20–40 m of the tiny line) with a uniform 0.2 mm
+    loss. The wire goes on beyond the survey, so its end values are held out to the
+    line's ends (as cwa compare and cwa evolve take the wire) and the force is that of a
+    0.2 mm loss along the whole line. Dropping the loss to zero where the survey stops
+    would put a 0.2 mm step, 10 N through K_c = 50 kN/m, into the force at the analysed
+    section's end (7 N measured at 40 m on this line)."""
+    from cwa.sim import ContactOffset, RunSettings, get_preset, read_case_toml, simulate
+
     survey = tmp_path / "survey.csv"
     rows = ["year,position_m,avg_thickness_mm,min_thickness_mm"]
-    rows += [f"2020,{0.5 * k:.1f},11.8,11.6" for k in range(41)]  # 0–20 m
+    rows += [f"2020,{0.5 * k:.1f},11.8,11.6" for k in range(41)]  # 0–20 m: model 20–40 m
     survey.write_text("\n".join(rows) + "\n")
     worn, plain = tmp_path / "worn.csv", tmp_path / "plain.csv"
     args = ["--config", str(tiny), *TINY_ARGS]
@@ -195,9 +202,26 @@ def test_wear_survey_offsets_the_force(tiny, tmp_path, capsys):
     )
     assert _run(capsys, [*args, "--out", str(plain)])[0] == 0
     a, b = pd.read_csv(worn), pd.read_csv(plain)
-    before = a["position_m"] < 20.0 - 0.5
-    assert (a["contact_force_n"][before] - b["contact_force_n"][before]).abs().max() < 1e-9
-    assert (a["contact_force_n"] - b["contact_force_n"]).abs().max() > 1.0
+
+    catenary, _ = read_case_toml(tiny)
+    pantograph = get_preset("en50318-2002").pantograph
+    settings = RunSettings(speed_kmh=150.0, output_spacing_m=0.25, element_length_m=1.0)
+    held = ContactOffset(np.array([0.0, catenary.length_m]), np.array([0.2, 0.2]))
+    np.testing.assert_allclose(
+        a["contact_force_n"],
+        simulate(catenary, pantograph, settings, held).contact_force_n(),
+        atol=1e-6,
+    )
+
+    # across the survey's end the force moves by no more than elsewhere in the span,
+    # where the survey stopping at 40 m with the loss dropped to zero makes a step
+    survey_only = ContactOffset(np.arange(20.0, 40.01, 0.5), np.full(41, 0.2))
+    stepped = simulate(catenary, pantograph, settings, survey_only).contact_force_n()
+    near_end = (a["position_m"] > 39.5) & (a["position_m"] < 42.0)
+    held_jump = (a["contact_force_n"] - b["contact_force_n"])[near_end].abs().max()
+    stepped_jump = np.abs(stepped - b["contact_force_n"].to_numpy())[near_end.to_numpy()].max()
+    assert held_jump < 2.0, held_jump
+    assert stepped_jump > 5.0, stepped_jump
 
 
 def test_height_irregularity_enters_like_wear(tiny, tmp_path, capsys):

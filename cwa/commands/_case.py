@@ -126,7 +126,12 @@ def survey_thickness_loss(
         if year is not None:
             raise InputError(f"--year needs {option} SURVEY")
         return None, None
-    from cwa.sim.offsets import check_coverage, latest_campaign, wear_offset_from_survey
+    from cwa.sim.offsets import (
+        check_coverage,
+        latest_campaign,
+        wear_offset,
+        wear_offset_from_survey,
+    )
     from cwa.survey import read_survey
 
     offset_m = catenary.analysed_section_m[0] if survey_offset_m is None else survey_offset_m
@@ -145,6 +150,9 @@ def survey_thickness_loss(
         check_coverage(
             loss, catenary.analysed_section_m, survey_offset_m=offset_m, catenary=catenary
         )
+        # the survey's end values are held out to the line's ends (no step in the force
+        # where the survey stops), as cwa compare and cwa evolve take the wire
+        loss = wear_offset(loss.position_m, loss.offset_mm, catenary.length_m)
     except InputError as exc:
         # the checks know the table, not the file: name it, as every input error does
         raise InputError(f"{survey}: {exc}") from None

@@ -36,6 +36,7 @@ from cwa.compare.locations import model_position_m
 from cwa.compare.wire_profile import WIRE_PROFILES
 from cwa.errors import InputError
 from cwa.sim.model import Catenary, ContactOffset, Pantograph, RunSettings
+from cwa.sim.offsets import wear_offset
 from cwa.sim.run import ensure_compiled, simulate
 from cwa.wear.evolution import SpeedDistribution
 from cwa.wear.per_pass import PassWear, simulated_pass_wear
@@ -225,21 +226,6 @@ def _keep(key: bytes | None, outcome: RunOutcome) -> None:
     _remember(key, outcome)
     for store in _stores:
         store.put(key, outcome)
-
-
-def wear_offset(position_m: np.ndarray, loss_mm: np.ndarray, line_length_m: float) -> ContactOffset:
-    """A measured thickness loss as the simulator's wear offset over the whole line.
-
-    Gaps are interpolated, the end values held beyond the survey (no step where it
-    stops) and a negative loss (noise on a new wire) taken as 0.
-    """
-    finite = np.isfinite(loss_mm)
-    if finite.sum() < 2:
-        raise InputError("a campaign needs at least two measured bins")
-    grid = np.union1d(np.array([0.0, line_length_m]), position_m[finite])
-    grid = grid[(grid >= 0.0) & (grid <= line_length_m)]
-    values = np.interp(grid, position_m[finite], loss_mm[finite])
-    return ContactOffset(grid, np.maximum(values, 0.0))
 
 
 def simulate_wires(

@@ -13,7 +13,7 @@ Model: :mod:`cwa.sim.model`; presets: :mod:`cwa.sim.presets`; TOML cases:
 """
 
 from cwa.sim.model import Catenary, ContactOffset, Pantograph, RunSettings, Sourced
-from cwa.sim.offsets import check_coverage, wear_offset_from_survey
+from cwa.sim.offsets import check_coverage, wear_offset, wear_offset_from_survey
 from cwa.sim.presets import PRESET_NAMES, Preset, get_preset
 from cwa.sim.results import SimulationResult
 from cwa.sim.run import CatenaryModel, integrate_free, prepare_catenary, simulate
@@ -39,5 +39,6 @@ __all__ = [
     "prepare_catenary",
     "read_case_toml",
     "simulate",
+    "wear_offset",
     "wear_offset_from_survey",
 ]

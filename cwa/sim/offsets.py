@@ -62,6 +62,31 @@ def latest_campaign(
     return int(df["year"].max())
 
 
+def wear_offset(position_m: np.ndarray, loss_mm: np.ndarray, line_length_m: float) -> ContactOffset:
+    """A measured thickness loss as the simulator's wear offset over the whole line.
+
+    Gaps are interpolated, the end values held beyond the survey and a negative loss
+    (noise on a new wire) taken as 0. The wire goes on where the survey stops, worn much
+    as it was there: dropping the offset to zero would put a step of the whole loss
+    (about 1 mm on the example survey, 50 N through K_c) into the force just where the
+    survey ends, which is also where the analysed section ends. ``cwa compare``,
+    ``cwa evolve --survey`` and ``cwa simulate --wear`` all take the wire this way.
+
+    Parameters
+    ----------
+    position_m : model positions of the bins [m], increasing.
+    loss_mm : thickness loss of the bins [mm] (NaN for gaps).
+    line_length_m : length of the modelled line [m].
+    """
+    finite = np.isfinite(loss_mm)
+    if finite.sum() < 2:
+        raise InputError("a campaign needs at least two measured bins")
+    grid = np.union1d(np.array([0.0, line_length_m]), position_m[finite])
+    grid = grid[(grid >= 0.0) & (grid <= line_length_m)]
+    values = np.interp(grid, position_m[finite], loss_mm[finite])
+    return ContactOffset(grid, np.maximum(values, 0.0))
+
+
 def wear_offset_from_survey(
     survey: pd.DataFrame,
     year: int,
@@ -82,8 +107,10 @@ def wear_offset_from_survey(
 
     Returns
     -------
-    ContactOffset : loss [mm] at model positions [m]; bins without data are dropped
-        (the offset is interpolated linearly across them).
+    ContactOffset : loss [mm] at the bins' model positions [m]; bins without data are
+        dropped (the offset is interpolated linearly across them). Zero beyond the
+        survey, as :func:`check_coverage` needs it; :func:`wear_offset` holds the ends
+        for a simulation.
     """
     df = survey[survey["year"] == year]
     if df.empty:
