@@ -11,6 +11,16 @@ force does not explain — the seed blames arcing), and the occurrence rate of h
 added to L, so the loss may be taken from the nominal thickness or from any reference:
 (max t − t)/(max t − min t) with t the minimum thickness of year k+1.
 
+The occurrence rate measures the tail of the force distribution, not its level: a
+normal force gives 0.135 %. Measured on ``dutch-1.5kv`` at 120 km/h (raw strip force
+every 0.05 m over the analysed section, 2026-12-24): 0.33 % on a new wire (skewness
+0.15, excess kurtosis −0.16, so a tail no heavier than a normal's), 0.30–0.38 % on the
+bundled example's campaigns (0.27 % in ``cwa compare``), 0.19–0.34 % with a white
+bin-to-bin roughness of 0.05–0.3 mm RMS added to the wire, and 0.17–0.22 % over the
+whole line with its lead-in spans. The seed's 1.4–2.1 % needs a much heavier tail than
+this model gives on such wires; its force statistics (Tables 2–3) are held out, so the
+difference cannot be traced. The rate is reported, not validated against the seed.
+
 References
 ----------
 Wang et al. 2018, ``seeds/thickness-analysis-wang.txt`` §6.3, eqs. 15–16, Fig. 16.
