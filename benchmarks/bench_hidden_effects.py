@@ -1,15 +1,16 @@
 """Where the diagnosis of a hidden effect stands (issue 5, item 6), as printed figures.
 
-Runs the trials of :mod:`cwa.trials` (the scenarios of :func:`cwa.trials.standard_trials`,
-the removal trial and the null trials over several seeds) and prints one line per
-trial: the hidden effect's share of the loss against the noise floor, its rank and
-whether it is significant, the held-out RMSE against the measurement before → after
-adding it (% cut) and the floor, the RMSE against the noise-free truth before → after,
-and the three criteria of issue 5. Then, for the whole survey, its measurement error
-against the floor, where the alignment left each campaign against where the noise-free
-loss alone moves it (:func:`cwa.analysis.alignment.loss_induced_shift_m`), the floor
-with those offsets and the share against the measurement error; every candidate's
-ΔRMSE, two bootstrap SE and ΔBIC; and the wall time.
+Runs the trials of :mod:`cwa.trials` (the scenarios of
+:func:`cwa.trial_scenarios.standard_trials`, the removal trial and the null trials over
+several seeds) and prints one line per trial: the hidden effect's share of the loss
+against the noise floor, its rank and whether it is significant, the held-out RMSE
+against the measurement before → after adding it (% cut) and the floor, the RMSE against
+the noise-free truth before → after, and the three criteria of issue 5. Then, for the
+whole survey, its measurement error against the floor, where the alignment left each
+campaign against where the noise-free loss alone moves it
+(:func:`cwa.analysis.alignment.loss_induced_shift_m`), the floor with those offsets and
+the share against the measurement error; every candidate's ΔRMSE, two bootstrap SE and
+ΔBIC; and the wall time.
 
 Measured on 2026-12-15 with the floor of that day (part 2 from a band-limited estimate
 of the resampling error, part 3 assuming 0.025 m; docs/noise-floor.md), ``--both-ways``,
@@ -158,7 +159,7 @@ a few points at most):
 Run: ``python benchmarks/bench_hidden_effects.py [--workers 2] [--null-seeds 5]
 [--only arcing,joule,removal,mass,null,both_ways] [--truth-offsets] [--seeds 520,521]
 [--both-ways]``. ``--both-ways`` (or ``both_ways`` in ``--only``) adds the trials on a
-single-track line whose traffic runs both ways (:func:`cwa.trials.both_ways_trials`)
+single-track line whose traffic runs both ways (:func:`cwa.trial_scenarios.both_ways_trials`)
 and their null trials.
 ``--seeds`` reruns the chosen hidden-effect trials on other seeds (and skips the rest).
 """
@@ -172,17 +173,15 @@ import sys
 import time
 
 from cwa.errors import InputError
-from cwa.trials import (
-    Trial,
-    TrialResult,
+from cwa.trial_scenarios import (
     both_ways_null_trials,
     both_ways_trials,
     mass_trial,
     null_trials,
     removal_trial,
-    run_trial,
     standard_trials,
 )
+from cwa.trials import Trial, TrialResult, run_trial
 
 
 def _verdict(ok: bool) -> str:
@@ -346,7 +345,7 @@ def main(argv: list[str] | None = None) -> None:
         "--both-ways",
         action="store_true",
         help="also run the trials on a single-track line whose traffic runs both ways "
-        "(cwa.trials.both_ways_trials) and their null trials",
+        "(cwa.trial_scenarios.both_ways_trials) and their null trials",
     )
     parser.add_argument(
         "--wire-profile",

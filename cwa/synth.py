@@ -164,7 +164,7 @@ class TruthSettings:
         Speeds the truth draws inside its spread, >= 1 (default
         :data:`N_TRUTH_SPEEDS`; the evolution runs one simulation per speed and year).
         Contact loss is so sensitive to speed that a few speeds leave a pattern of arcs
-        of their own (:mod:`cwa.trials`).
+        of their own (:mod:`cwa.trial_scenarios`).
     """
 
     effects: tuple[str, ...]

@@ -49,7 +49,7 @@ as measured that day:
   found as well (0.11 m kept, first, significant, cut 42 %) but with a truth cut of
   37 % (campaigns 0.15–0.24 m off the wire, which the fit learns);
 * ``arcing``, calibrated and scored on 1.5 m blocks of bins (``cwa compare
-  --score-block-m 1.5``, :data:`cwa.trials.ARCING_SCORE_BLOCK_M`): share 4.0× the floor
+  --score-block-m 1.5``, :data:`cwa.trial_scenarios.ARCING_SCORE_BLOCK_M`): share 4.0× the floor
   of block means (0.230 against 0.057 mm, which is 0.93 of the actual error), ranked
   first and significant, 0.245 → 0.078 mm (−68 %) against a held-out floor of 0.055 mm
   (1.43×), truth 0.228 → 0.055 mm (−76 %). Why blocks: on the survey's bins the share is
@@ -82,7 +82,7 @@ as measured that day:
 ``concentrated_mass``, the second dynamic effect tried before ``presag``, is kept:
 ranked first and significant, it meets both cuts (0.187 → 0.077 mm, −59 %, truth −66 %)
 but misses the premise, with a share of 2.9× the floor (a strict xfail; a heavier mass
-or more traffic raises the floor with the share, :func:`cwa.trials.standard_trials`).
+or more traffic raises the floor with the share, :func:`cwa.trial_scenarios.standard_trials`).
 ``second_pantograph`` and ``speed_spread``, the dynamic effects tried first, are kept
 as trials too. They miss the cuts, and the bench runs them (:data:`BENCH_ONLY`): the
 suite must stay under 30 minutes.
@@ -172,7 +172,8 @@ import functools
 import numpy as np
 import pytest
 
-from cwa.trials import mass_trial, null_trials, removal_trial, run_trial, standard_trials
+from cwa.trial_scenarios import mass_trial, null_trials, removal_trial, standard_trials
+from cwa.trials import run_trial
 
 pytestmark = pytest.mark.slow
 
@@ -194,7 +195,7 @@ SIGNIFICANCE_MISSES: dict[str, str] = {}
 SHARE_MISSES = {
     "concentrated_mass": (
         "share 2.9× the floor; a heavier mass or more traffic raises the floor with the "
-        "share (see cwa.trials)"
+        "share (see cwa.trial_scenarios)"
     ),
 }
 

@@ -4,11 +4,11 @@ Traffic both ways wears the pattern in place, so the alignment keeps to the wire
 survey's own noise floor is what its measurement error is, where the one-way trials of
 tests/test_hidden_effects.py under-state it by up to 3.6× (the worn pattern moving
 downstream). The base model has ``running_direction`` with its share fitted
-(:func:`cwa.trials.both_ways_trials`); a searched candidate runs both ways at that share.
+(:func:`cwa.trial_scenarios.both_ways_trials`); a searched candidate runs both ways at that share.
 
 Measured (benchmarks/bench_hidden_effects.py ``--both-ways``, 2026-12-15, with the floor
 of that day: part 2 from a band-limited estimate of the resampling error, part 3
-assuming 0.025 m; the base model at five speeds, :data:`cwa.trials.BOTH_WAYS_SPEED_COUNT`;
+assuming 0.025 m; the base model at five speeds, :data:`cwa.trial_scenarios.BOTH_WAYS_SPEED_COUNT`;
 both hidden effects meet every criterion of the issue, their premise also against the
 actual measurement error):
 
@@ -40,7 +40,8 @@ import functools
 
 import pytest
 
-from cwa.trials import both_ways_null_trials, both_ways_trials, run_trial
+from cwa.trial_scenarios import both_ways_null_trials, both_ways_trials
+from cwa.trials import run_trial
 
 pytestmark = pytest.mark.slow
 
