@@ -21,6 +21,7 @@ from cwa.analysis.alignment import (
     align_survey,
 )
 from cwa.analysis.alignment_notes import alignment_notes
+from cwa.analysis.emerging import EmergingComponent, emerging_components
 from cwa.analysis.gaps import DEFAULT_MAX_GAP_M, bridge_gaps, fill_short_gaps
 from cwa.analysis.irregularities import Irregularity, find_irregularities
 from cwa.analysis.spectrum import (
@@ -33,7 +34,7 @@ from cwa.analysis.spectrum import (
     welch_spectrum,
 )
 from cwa.analysis.statistics import BoxStatistics, Trend, trend, yearly_statistics
-from cwa.analysis.wavelet import EmergingComponent, Scalogram, emerging_components, scalogram
+from cwa.analysis.wavelet import Scalogram, scalogram
 from cwa.wire import DEFAULT_WIRE_TYPE, replacement_threshold_mm, wire_type
 
 KINDS = ("avg", "min")

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 from scipy.signal import lfilter
 
-from cwa.analysis.wavelet import emerging_components, scalogram
+from cwa.analysis.emerging import emerging_components
+from cwa.analysis.wavelet import scalogram
 from cwa.errors import InputError
 
 DX_M = 0.5  # survey bin [m], REFERENCE.md §1
