@@ -79,12 +79,8 @@ import numpy as np
 import pandas as pd
 
 from cwa.coach import DEFAULT_ARTEFACTS, SurveyArtefacts, bin_profile, measure_campaigns
-from cwa.compare.effects import (
-    WearTermEffect,
-    builtin_effects,
-    check_needs,
-    select_effects,
-)
+from cwa.compare.catalogue import select_effects
+from cwa.compare.effects import WearTermEffect, builtin_effects, check_needs
 from cwa.errors import InputError
 from cwa.sim.assembly import build_mesh
 from cwa.sim.model import Catenary, ContactOffset, Pantograph, RunSettings, point_masses

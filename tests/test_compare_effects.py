@@ -5,17 +5,19 @@ import textwrap
 import numpy as np
 import pytest
 
+from cwa.compare.catalogue import (
+    check_dynamic_runs,
+    effect_catalogue,
+    load_effect_file,
+    select_effects,
+)
 from cwa.compare.dynamic import dynamic_effects, is_dynamic, is_searched
 from cwa.compare.effects import (
     IntervalConditions,
     SimulatedPass,
     area_to_thickness_loss_mm,
     builtin_effects,
-    check_dynamic_runs,
     check_needs,
-    effect_catalogue,
-    load_effect_file,
-    select_effects,
     signature_matrix,
 )
 from cwa.errors import InputError

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cwa.compare.effects import check_effect, load_effect_file
+from cwa.compare.catalogue import check_effect, load_effect_file
 from cwa.wear.terms import ContactConditions
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "sqrt_resistance_effect.py"

@@ -237,7 +237,7 @@ def _ladder_table(comparison):
 
 
 def run(args) -> int:
-    from cwa.compare.effects import load_effect_file
+    from cwa.compare.catalogue import load_effect_file
     from cwa.compare.run import compare_survey
     from cwa.compare.simulations import CompareCase
     from cwa.compare.summary import diagnosis_dict, summary_lines

@@ -33,6 +33,7 @@ from cwa.compare.calibration import (
     rank_candidates,
     spatial_cv_rmse,
 )
+from cwa.compare.catalogue import effect_catalogue, load_effect_file, select_effects
 from cwa.compare.dynamic import DynamicEffect, dynamic_effects
 from cwa.compare.effects import (
     Effect,
@@ -42,9 +43,6 @@ from cwa.compare.effects import (
     WearTermEffect,
     builtin_effects,
     check_needs,
-    effect_catalogue,
-    load_effect_file,
-    select_effects,
     signature_matrix,
 )
 from cwa.compare.locations import (

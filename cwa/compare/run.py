@@ -58,6 +58,7 @@ from cwa.compare.calibration import (
     error_ladder,
     rank_candidates,
 )
+from cwa.compare.catalogue import check_dynamic_runs
 from cwa.compare.dynamic import (
     dynamic_effects,
     dynamic_signature_mm,
@@ -68,7 +69,6 @@ from cwa.compare.effects import (
     Effect,
     IntervalConditions,
     builtin_effects,
-    check_dynamic_runs,
     check_needs,
 )
 from cwa.compare.locations import (
@@ -239,7 +239,7 @@ def compare_survey(
     additions : sequence of str
         Effects added one after another: the error ladder.
     extra_effects : sequence of Effect
-        User effects (e.g. :func:`cwa.compare.effects.load_effect_file`), tried as
+        User effects (e.g. :func:`cwa.compare.catalogue.load_effect_file`), tried as
         candidates and usable in ``baseline`` and ``additions``.
     candidates : sequence of str, optional
         Effects to try on top of the final model; by default every other effect of the
