@@ -73,3 +73,31 @@ def test_overlap_scores_reject_bad_windows():
         overlap_scores(x, force, x, force, severe_fraction=1.5)
     with pytest.raises(InputError, match="matching lengths"):
         overlap_scores(x, force[:-1], x, force)
+
+
+def test_a_force_whose_tail_ends_before_three_sigma_marks_nothing_and_says_so():
+    # a sinusoid peaks at mean + sqrt(2)·σ: eq. 15 can mark no sample of it, as on the
+    # C440 line, whose largest force (224 N) stays below mean + 3σ (240 N)
+    from types import SimpleNamespace
+
+    from cwa.compare.summary import _no_high_force_line
+
+    x = np.arange(0.0, 600.0, 0.05)
+    force = 150.0 + 30.0 * np.sin(2 * np.pi * x / 5.5)
+    result = binarise_force(force)
+    assert not result.high.any() and result.occurrence_rate == 0.0
+    # the samples, 0.05 m apart on a 5.5 m wave, miss the crest by at most
+    # 30·(1 − cos(π·0.05/5.5)) = 0.012 N
+    assert result.max_force_n == pytest.approx(180.0, abs=0.015)
+    assert result.threshold_n == pytest.approx(150.0 + 3 * 30.0 / np.sqrt(2), rel=1e-3)
+
+    loss_x = np.arange(0.25, 600.0, 0.5)
+    loss = np.where(np.abs(loss_x - 300.0) < 2.0, 1.0, 0.1)
+    empty = overlap_scores(x, force, loss_x, loss)
+    x_spiky, spiky = _force_with_spikes((61.0,))
+    marked = overlap_scores(x_spiky, spiky, loss_x, loss)
+    assert empty.n_high == 0 and marked.n_high > 0
+    comparison = SimpleNamespace(year_pairs=[(2021, 2022), (2022, 2023)], overlap=[empty, marked])
+    (line,) = _no_high_force_line(comparison)
+    assert "2021 wire: largest 180 N, threshold 214 N" in line and "2022" not in line
+    assert _no_high_force_line(SimpleNamespace(year_pairs=[(2022, 2023)], overlap=[marked])) == []

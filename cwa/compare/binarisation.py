@@ -52,11 +52,15 @@ class BinarisedForce:
         mean(F_c) + 3·std(F_c) [N] (population standard deviation).
     occurrence_rate : float
         Share of the samples with high force (decimal).
+    max_force_n : float
+        Largest force [N]; below ``threshold_n`` when the force's upper tail is shorter
+        than the rule expects, and eq. 15 then marks nothing.
     """
 
     high: np.ndarray
     threshold_n: float
     occurrence_rate: float
+    max_force_n: float
 
 
 @dataclass(frozen=True)
@@ -69,6 +73,8 @@ class OverlapScores:
         High-force threshold [N] (eq. 15).
     occurrence_rate : float
         Share of the force samples with high force (decimal).
+    max_force_n : float
+        Largest force [N] (below ``threshold_n`` when no sample is high).
     n_high : int
         Number of high-force samples.
     n_severe : int
@@ -95,6 +101,7 @@ class OverlapScores:
 
     threshold_n: float
     occurrence_rate: float
+    max_force_n: float
     n_high: int
     n_severe: int
     high_near_severe: float
@@ -128,7 +135,12 @@ def binarise_force(contact_force_n) -> BinarisedForce:
         raise InputError("contact_force_n must be a 1-D array of at least two finite values [N]")
     threshold = float(force.mean() + HIGH_FORCE_SIGMAS * force.std())
     high = force >= threshold
-    return BinarisedForce(high=high, threshold_n=threshold, occurrence_rate=float(high.mean()))
+    return BinarisedForce(
+        high=high,
+        threshold_n=threshold,
+        occurrence_rate=float(high.mean()),
+        max_force_n=float(force.max()),
+    )
 
 
 def normalised_loss(thickness_loss_mm) -> np.ndarray:
@@ -222,6 +234,7 @@ def overlap_scores(
     return OverlapScores(
         threshold_n=force.threshold_n,
         occurrence_rate=force.occurrence_rate,
+        max_force_n=force.max_force_n,
         n_high=int(high_x.size),
         n_severe=int(severe_x.size),
         high_near_severe=float(high_near.mean()) if high_x.size else float("nan"),

@@ -174,8 +174,9 @@ def load_effect_file(path: str | Path) -> tuple[Effect, ...]:
     The file defines ``EFFECT`` (one effect) or ``EFFECTS`` (a sequence of effects),
     each following :class:`Effect` or :class:`cwa.compare.dynamic.DynamicEffect`
     (:func:`check_effect`). The easiest wear-term effect is a
-    :class:`cwa.compare.effects.WearTermEffect` around a wear term of one's own (a frozen dataclass with a ``name`` and
-    ``__call__(contact: ContactConditions) -> NWR [mm³/km]``); a dynamic effect is a
+    :class:`cwa.compare.effects.WearTermEffect` around a wear term of one's own (a frozen
+    dataclass with a ``name`` and ``__call__(contact: ContactConditions) -> NWR
+    [mm³/km]``); a dynamic effect is a
     frozen dataclass with the text attributes, ``parameters``, ``needs`` and
     ``runs(settings: RunSettings, speeds: SpeedDistribution)`` returning the variant's
     (RunSettings, share) pairs, checked when the comparison calls it

@@ -291,6 +291,22 @@ def _binarisation_line(comparison: Comparison) -> list[str]:
         f"±{first.window_m:g} m of severe loss (the top {100.0 * first.severe_fraction:g} "
         f"%); {_percent_list(o.severe_near_high for o in scores)} of the severe bins have "
         "high force that close, the rest is severe loss the force alone does not explain"
+    ] + _no_high_force_line(comparison)
+
+
+def _no_high_force_line(comparison: Comparison) -> list[str]:
+    """Why eq. 15 marks nothing on a pair's wire, when it does not."""
+    none = [
+        f"{a} wire: largest {o.max_force_n:.0f} N, threshold {o.threshold_n:.0f} N"
+        for (a, _), o in zip(comparison.year_pairs, comparison.overlap, strict=True)
+        if o.n_high == 0
+    ]
+    if not none:
+        return []
+    return [
+        "  no sample reaches mean + 3σ on the "
+        + "; ".join(none)
+        + ": the force's upper tail ends before 3σ, so the seed's rule marks nothing there"
     ]
 
 
@@ -423,6 +439,7 @@ def diagnosis_dict(comparison: Comparison) -> dict:
                 "years": [int(a), int(b)],
                 "threshold_n": float(o.threshold_n),
                 "occurrence_rate": float(o.occurrence_rate),
+                "max_force_n": float(o.max_force_n),
                 "high_near_severe": _number(o.high_near_severe),
                 "severe_near_high": _number(o.severe_near_high),
                 "n_high": int(o.n_high),
