@@ -419,6 +419,25 @@ def test_cli_bad_input_exit_2_one_line_no_output(tiny, tmp_path, capsys, change,
     assert list(tmp_path.iterdir()) == [tiny]
 
 
+def test_cli_makes_the_folder_of_the_survey_and_refuses_a_file_as_one(tiny, tmp_path, capsys):
+    out = tmp_path / "hidden" / "joule" / "survey.csv"
+    assert main(["synth", "--config", str(tiny), *ARGS, "--quiet", "--out", str(out)]) == 0
+    assert out.is_file() and (out.parent / "survey.truth.json").is_file()
+    # a refused truth makes no folder
+    argv = [*ARGS, "--passes-per-day", "20000", "--quiet"]
+    elsewhere = tmp_path / "refused" / "survey.csv"
+    assert main(["synth", "--config", str(tiny), *argv, "--out", str(elsewhere)]) == 2
+    assert not (tmp_path / "refused").exists()
+    capsys.readouterr()
+    # a path through a file is refused before anything runs
+    blocker = tmp_path / "notes.txt"
+    blocker.write_text("not a folder\n")
+    code = main(["synth", "--config", str(tiny), *ARGS, "--out", str(blocker / "s.csv")])
+    err = capsys.readouterr().err
+    assert code == 2 and f"{blocker} is a file, not a folder" in err and err.count("\n") == 1
+    assert blocker.read_text() == "not a folder\n"
+
+
 def test_arcing_without_contact_loss_is_flagged():
     # the stand-in never loses contact, so a hidden arc effect would be invisible
     made = _synth(truth=_truth(effects=("mechanical", "arcing"), years=1))

@@ -130,8 +130,9 @@ def run(args) -> int:
     out = args.out
     if out.suffix.lower() not in _SUFFIXES:
         raise InputError(f"--out {out}: the survey file must end in .csv or .parquet")
-    if not out.parent.is_dir():
-        raise InputError(f"--out {out}: the folder {out.parent} does not exist")
+    parent = next((p for p in (out.parent, *out.parent.parents) if p.exists()), None)
+    if parent is not None and not parent.is_dir():
+        raise InputError(f"--out {out}: {parent} is a file, not a folder")
     checked_workers(args.workers)
     if args.years < 1:
         raise InputError(f"--years: must be at least 1, got {args.years}")
@@ -180,7 +181,10 @@ def run(args) -> int:
     record["survey_file"] = out.name
 
     sidecar = truth_path(out)
-    # written under temporary names first, so a failure leaves no partial survey
+    # the folder is made only now, so that a truth refused above leaves nothing behind;
+    # the files are written under temporary names first, so a failure leaves no partial
+    # survey
+    out.parent.mkdir(parents=True, exist_ok=True)
     tmp_survey = out.with_name(out.name + ".tmp")
     tmp_truth = sidecar.with_name(sidecar.name + ".tmp")
     try:
