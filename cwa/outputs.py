@@ -51,9 +51,19 @@ def _owned(folder: Path) -> bool:
     return all(p in nested for p in folder.iterdir())
 
 
+def check_folder_path(path: Path) -> None:
+    """Refuse an output path that runs through a file, where no folder can be made."""
+    for parent in Path(path).parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise InputError(f"{path}: {parent} is a file, not a folder; choose another --out")
+            return
+
+
 def check_writable(out_dir: Path, inputs: list[Path] | tuple = ()) -> None:
     """Refuse folders cwa does not own, and outputs that would overwrite an input."""
     out_dir = Path(out_dir)
+    check_folder_path(out_dir)
     if out_dir.exists():
         if not out_dir.is_dir():
             raise InputError(f"{out_dir}: exists and is not a folder; choose another --out")
@@ -73,7 +83,9 @@ def check_writable(out_dir: Path, inputs: list[Path] | tuple = ()) -> None:
 
 
 def check_not_an_input(out_file: Path, inputs) -> None:
-    """Refuse an output file that is one of the inputs (``None`` entries are skipped)."""
+    """Refuse an output file that is one of the inputs (``None`` entries are skipped), or
+    whose path runs through a file."""
+    check_folder_path(out_file)
     target = Path(out_file).resolve()
     for inp in inputs:
         if inp is not None and Path(inp).resolve() == target:

@@ -65,3 +65,47 @@ def test_output_may_not_contain_the_input(tmp_path):
     ):
         pass
     assert inp.read_text() == "year\n"
+
+
+EXAMPLE = "data/example/thickness.csv"
+CASE = ["--preset", "dutch-1.5kv", "--speed-kmh", "120", "--passes-per-day", "100"]
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["analyze", EXAMPLE, "--out", "{blocked}/analysis"],
+        ["report", EXAMPLE, "--out", "{blocked}/report"],
+        ["compare", EXAMPLE, *CASE, "--out", "{blocked}/compare"],
+        ["evolve", *CASE, "--current-a", "400", "--months", "2", "--out", "{blocked}/evolve"],
+        ["simulate", "--preset", "dutch-1.5kv", "--speed-kmh", "120", "--out", "{blocked}/f.csv"],
+        [
+            "synth",
+            "--truth-effects",
+            "mechanical",
+            *CASE,
+            "--years",
+            "2",
+            "--seed",
+            "1",
+            "--out",
+            "{blocked}/deeper/s.csv",
+        ],
+    ],
+    ids=lambda argv: argv[0],
+)
+def test_an_output_path_through_a_file_is_refused_in_one_line(tmp_path, capsys, argv):
+    # mkdir would raise FileExistsError deep in the write; every command names the file
+    # in the way before it runs anything
+    from pathlib import Path
+
+    from cwa.cli import main
+
+    blocked = tmp_path / "notes.txt"
+    blocked.write_text("mine\n")
+    root = Path(__file__).resolve().parents[1]
+    argv = [str(root / a) if a == EXAMPLE else a.format(blocked=blocked) for a in argv]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert f"{blocked} is a file, not a folder" in err and err.count("\n") == 1, err
+    assert blocked.read_text() == "mine\n" and sorted(tmp_path.iterdir()) == [blocked]

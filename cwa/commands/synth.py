@@ -20,6 +20,7 @@ from cwa.commands._case import add_case_arguments, load_case, mesh_settings
 from cwa.commands._progress import simulation_progress
 from cwa.commands._workers import add_workers_argument, checked_workers
 from cwa.errors import InputError
+from cwa.outputs import check_folder_path
 
 HELP = "Generate a synthetic thickness survey (with its truth) from a truth model."
 
@@ -130,9 +131,7 @@ def run(args) -> int:
     out = args.out
     if out.suffix.lower() not in _SUFFIXES:
         raise InputError(f"--out {out}: the survey file must end in .csv or .parquet")
-    parent = next((p for p in (out.parent, *out.parent.parents) if p.exists()), None)
-    if parent is not None and not parent.is_dir():
-        raise InputError(f"--out {out}: {parent} is a file, not a folder")
+    check_folder_path(out)
     checked_workers(args.workers)
     if args.years < 1:
         raise InputError(f"--years: must be at least 1, got {args.years}")
