@@ -282,6 +282,8 @@ def test_an_effect_with_neither_method_names_the_file_and_both_interfaces(tmp_pa
 def test_a_missing_effect_file_is_an_input_error(tmp_path):
     with pytest.raises(InputError, match="does not exist"):
         load_effect_file(tmp_path / "absent.py")
+    with pytest.raises(InputError, match="is a folder, expected a Python file"):
+        load_effect_file(tmp_path)
 
 
 def test_signature_matrix_stacks_intervals_and_effects():

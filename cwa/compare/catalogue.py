@@ -189,6 +189,8 @@ def load_effect_file(path: str | Path) -> tuple[Effect, ...]:
         does not follow the interface.
     """
     file = Path(path)
+    if file.is_dir():
+        raise InputError(f"effect file {file} is a folder, expected a Python file (.py)")
     if not file.is_file():
         raise InputError(f"effect file {file} does not exist")
     module_name = f"cwa_user_effect_{abs(hash(file.resolve()))}"
