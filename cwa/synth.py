@@ -71,6 +71,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -403,8 +404,12 @@ def synthesize_survey(
     InputError
         Bad truth settings, an effect needing a current that is not given, reverse
         traffic on a line without span-symmetric droppers, a second pantograph on a
-        pantograph of several strips, or a line too short for the section and offsets.
+        pantograph of several strips, a line too short for the section and offsets, or
+        a seed that is not a whole number >= 0.
     """
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
+        # numpy's SeedSequence takes only non-negative integers
+        raise InputError(f"the seed must be a whole number >= 0, got {seed!r}")
     terms = truth_terms(truth.effects, truth.arc_k3_factor)
     available = {"passes"} | ({"current"} if truth.current_a is not None else set())
     check_needs(select_effects(truth.effects, builtin_effects()), available)

@@ -287,6 +287,12 @@ def test_effect_needing_current_without_current():
         _synth(truth=_truth(effects=("mechanical", "joule"), current_a=None))
 
 
+@pytest.mark.parametrize("seed", [-1, 1.5, True])
+def test_seed_must_be_a_whole_number_from_zero(seed):
+    with pytest.raises(InputError, match="seed must be a whole number >= 0"):
+        _synth(seed=seed)
+
+
 def test_reverse_needs_symmetric_droppers():
     line = dataclasses.replace(LINE, dropper_positions_m=(4.0, 10.0, 15.0))
     from cwa.sim.model import RunSettings
@@ -387,6 +393,7 @@ def test_cli_same_seed_same_files_other_seed_other_survey(tiny, tmp_path, capsys
         ({"--passes-per-day": None}, "give the traffic"),
         ({"--current-a": "-10"}, "--current-a"),
         ({"--years": "0"}, "--years"),
+        ({"--seed": "-1"}, "--seed: must be a whole number >= 0, got -1"),
         ({"--truth-reverse-share": "2"}, "reverse share"),
         ({"--truth-point-mass": "5"}, "expected POSITION_M:MASS_KG"),
         ({"--truth-point-mass": "5:-2"}, "mass_kg must be a positive number"),
