@@ -232,6 +232,7 @@ def test_bad_options(tmp_path, capsys):
         (["--span-m", "60", "--dropper-spacing-m", "80"], "80 m is not shorter than the span"),
         (["--preset", "c440-3kv", "--dropper-spacing-m", "60"], "not shorter than the span"),
         (["--span-m", "inf"], "--span-m: must be positive"),
+        (["--figures", "-1"], "--figures: expected 0 or more, got -1"),
     ],
 )
 def test_implausible_line_options_exit_2(tmp_path, capsys, options, message):

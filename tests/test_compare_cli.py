@@ -241,6 +241,11 @@ BAD_EFFECT_FILES = {
         (["--passes-per-day", "100", "--speed-spread-kmh", "170"], "--speed-spread-kmh"),
         (["--passes-per-day", "100", "--height-irregularity", "-1"], "an RMS must be >= 0"),
         (["--passes-per-day", "100", "--height-irregularity", "bumps.csv"], "nor an existing"),
+        (
+            ["--passes-per-day", "100", "--height-irregularity", "low", "--irregularity-seed"]
+            + ["-1"],
+            "--irregularity-seed: must be a whole number >= 0, got -1",
+        ),
         (["--passes-per-day", "100", "--wire-profile", "exact"], "invalid choice: 'exact'"),
         (["--passes-per-day", "100", "--score-block-m", "0.7"], "whole number of the survey's"),
         (["--passes-per-day", "100", "--score-block-m", "nan"], "whole number of the survey's"),

@@ -146,6 +146,10 @@ def test_outside_fitted_range_warns_but_runs(tiny, tmp_path, capsys):
         ({"--passes-per-day": "0"}, "passes per day"),
         ({"--interval-months": "12"}, "longer than the horizon"),
         ({"--height-irregularity": "medium"}, "neither none, low, high"),
+        (
+            {"--height-irregularity": "low", "--irregularity-seed": "-3"},
+            "--irregularity-seed: must be a whole number >= 0, got -3",
+        ),
         ({"--speed-kmh": "-10"}, "speed"),
         ({"--speed-count": "2"}, "--speed-count"),
         ({"--contact-wires": "0"}, "--contact-wires"),

@@ -270,6 +270,8 @@ def height_irregularity(choice: str, seed: int, catenary):
 
     from cwa.wear.irregularity import LEVEL_RMS_MM, installation_irregularity
 
+    if seed < 0:  # numpy's generators take only non-negative seeds
+        raise InputError(f"--irregularity-seed: must be a whole number >= 0, got {seed}")
     if choice == "none":
         return None, {"kind": "none"}
     kind, rms = choice, LEVEL_RMS_MM.get(choice)

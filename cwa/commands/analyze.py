@@ -136,6 +136,8 @@ def run(args) -> int:
 
     t0 = time.perf_counter()
     workers = checked_workers(args.workers)
+    if args.figures < 0:
+        raise InputError(f"--figures: expected 0 or more, got {args.figures}")
     settings = analysis_settings_from_args(args)
     out_dir = args.out or Path("reports") / survey_stem(args.survey)
     check_writable(out_dir, args.survey)
