@@ -85,6 +85,10 @@ PLAUSIBLE_BIN_LENGTH_M = (0.005, 50.0)
 #: refused: resampling treats every campaign's bins as the reference's length.
 MAX_BIN_LENGTH_RATIO = 1.05
 
+#: Campaign years a survey may carry; anything else in a year column is a typo or
+#: another column.
+CALENDAR_YEARS = (1900, 2200)
+
 KINDS = ("avg", "min")
 THICKNESS_COLUMNS = {"avg": "avg_thickness_mm", "min": "min_thickness_mm"}
 
@@ -105,11 +109,15 @@ def _has_position_column(columns: list[str]) -> bool:
     )
 
 
+def _calendar_year(year: int) -> bool:
+    return CALENDAR_YEARS[0] <= year <= CALENDAR_YEARS[1]
+
+
 def _sheets_are_years(raw: pd.DataFrame) -> bool:
     """Whether a workbook's rows come from sheets named by calendar years (2021, …)."""
     names = set(raw.attrs.get("sheet", ()))
     return bool(names) and all(
-        re.fullmatch(r"\s*\d{4}\s*", str(n)) and 1900 <= int(n) <= 2200 for n in names
+        re.fullmatch(r"\s*\d{4}\s*", str(n)) and _calendar_year(int(n)) for n in names
     )
 
 
@@ -119,7 +127,7 @@ _YEAR_IN_NAME = re.compile(r"(?<!\d)(\d{4})(?!\d)")
 
 def _year_in_name(path: Path) -> int | None:
     """The campaign year a file is named by ("thickness_2021.csv"), if it names one."""
-    years = {int(m) for m in _YEAR_IN_NAME.findall(path.stem) if 1900 <= int(m) <= 2200}
+    years = {int(m) for m in _YEAR_IN_NAME.findall(path.stem) if _calendar_year(int(m))}
     return years.pop() if len(years) == 1 else None
 
 
@@ -215,8 +223,10 @@ def read_survey(path: str | Path) -> pd.DataFrame:
         out["epoch_year"] = float(name_year)
     elif "year" in inverse:
         year = numeric_column(path, raw, inverse["year"], "year", allow_empty=False)
-        if np.any(year != np.round(year)) or np.any((year < 1900) | (year > 2200)):
-            i = int(np.flatnonzero((year != np.round(year)) | (year < 1900) | (year > 2200))[0])
+        first, last = CALENDAR_YEARS
+        wrong = (year != np.round(year)) | (year < first) | (year > last)
+        if np.any(wrong):
+            i = int(np.flatnonzero(wrong)[0])
             raise InputError(
                 f"{path}: {row_label(raw, i)}, column {inverse['year']!r}: "
                 f"{raw[inverse['year']].iloc[i]!r} is not a calendar year (expected e.g. 2021)"

@@ -88,7 +88,7 @@ from cwa.sim.model import Catenary, ContactOffset, Pantograph, RunSettings, poin
 from cwa.sim.results import SimulationResult
 from cwa.sim.run import simulate
 from cwa.sim.statics import find_shape
-from cwa.survey import PLAUSIBLE_THICKNESS_MM
+from cwa.survey import CALENDAR_YEARS, PLAUSIBLE_THICKNESS_MM
 from cwa.wear.evolution import (
     MONTHS_PER_YEAR,
     EvolutionResult,
@@ -198,6 +198,13 @@ class TruthSettings:
             )
         if not isinstance(self.years, int) or self.years < 1:
             raise InputError(f"years must be an integer >= 1, got {self.years!r}")
+        first, last = CALENDAR_YEARS
+        if not (first <= self.first_year and self.first_year + self.years - 1 <= last):
+            # a survey carries calendar years (cwa.survey refuses others)
+            raise InputError(
+                f"the campaigns {self.first_year}–{self.first_year + self.years - 1} must lie "
+                f"in the calendar years {first}–{last} a survey may carry"
+            )
         if not (math.isfinite(self.passes_per_month) and self.passes_per_month > 0):
             raise InputError(f"the traffic must be > 0 passes, got {self.passes_per_month:g}")
         if self.current_a is not None and not (

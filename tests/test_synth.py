@@ -270,6 +270,8 @@ def test_height_irregularity_reaches_every_simulation_and_the_record():
         (dict(passes_per_month=0.0), "traffic"),
         (dict(current_a=-1.0), "current"),
         (dict(years=0), "years"),
+        (dict(first_year=-5), "the campaigns -5–-3 must lie in the calendar years"),
+        (dict(first_year=2199, years=4), "the campaigns 2199–2202 must lie"),
         (dict(reverse_share=1.5), "reverse share"),
         (dict(steady_arm_mass_kg=-1.0), "steady-arm mass"),
         (dict(presag_m=-0.01), "pre-sag"),
