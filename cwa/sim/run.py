@@ -29,6 +29,7 @@ from cwa.sim.assembly import (
     build_mesh,
     wave_speed_check,
 )
+from cwa.sim.checks import check_contact_resolved, check_run_size
 from cwa.sim.model import Catenary, ContactOffset, Pantograph, RunSettings
 from cwa.sim.results import SimulationResult
 from cwa.sim.statics import StaticState, find_shape
@@ -373,6 +374,8 @@ def simulate(
     SimulationResult
     """
     wave_speed_check(catenary, settings.speed_m_per_s)
+    check_run_size(catenary, settings)
+    check_contact_resolved(pantograph, settings)
     offsets = [o for o in (wear_offset, height_irregularity) if o is not None]
     if settings.added_cw_masses:
         catenary = dataclasses.replace(
