@@ -36,3 +36,18 @@ TINY = Catenary(
 def tiny_catenary(**changes) -> Catenary:
     """:data:`TINY` with some fields changed (e.g. ``n_spans=5``)."""
     return dataclasses.replace(TINY, **changes)
+
+
+def tiny_en50318_line() -> Catenary:
+    """The EN 50318 preset's wires on three 20 m spans (the ``TINY`` TOML of the CLI tests:
+    3 droppers a span, the middle span analysed, 10 mm pre-sag)."""
+    from cwa.sim.presets import get_preset
+
+    return dataclasses.replace(
+        get_preset("en50318-2002").catenary,
+        n_spans=3,
+        span_m=20.0,
+        dropper_positions_m=(4.0, 10.0, 16.0),
+        analysed_spans=(2, 2),
+        max_presag_m=0.01,
+    )

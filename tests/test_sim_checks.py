@@ -9,28 +9,16 @@ import re
 
 import numpy as np
 import pytest
+from _cases import tiny_en50318_line
 
 from cwa.errors import InputError
-from cwa.sim import RunSettings, get_preset, read_case_toml, simulate
+from cwa.sim import RunSettings, get_preset, simulate
 from cwa.sim.checks import MAX_CONTACT_OMEGA_DT
-
-TINY = """
-[catenary]
-base = "en50318-2002"
-n_spans = 3
-span_m = 20.0
-dropper_positions_m = [4.0, 10.0, 16.0]
-analysed_spans = [2, 2]
-max_presag_m = 0.01
-"""
 
 
 @pytest.fixture
-def line(tmp_path):
-    path = tmp_path / "tiny.toml"
-    path.write_text(TINY)
-    catenary, _ = read_case_toml(path)
-    return catenary, get_preset("en50318-2002").pantograph
+def line():
+    return tiny_en50318_line(), get_preset("en50318-2002").pantograph
 
 
 def _settings(**kw):
