@@ -43,11 +43,14 @@ def tiny_en50318_line() -> Catenary:
     3 droppers a span, the middle span analysed, 10 mm pre-sag)."""
     from cwa.sim.presets import get_preset
 
-    return dataclasses.replace(
-        get_preset("en50318-2002").catenary,
+    preset = get_preset("en50318-2002").catenary
+    changes = dict(
         n_spans=3,
         span_m=20.0,
         dropper_positions_m=(4.0, 10.0, 16.0),
         analysed_spans=(2, 2),
         max_presag_m=0.01,
     )
+    # the changed values no longer come from the preset's sources
+    sources = {k: v for k, v in preset.sources.items() if k not in changes}
+    return dataclasses.replace(preset, name="tiny", sources=sources, **changes)
