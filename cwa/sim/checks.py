@@ -14,10 +14,10 @@ from cwa.sim.model import Catenary, Pantograph, RunSettings
 
 #: Most contact-wire elements a run may have. The presets use 3 000–4 000 (0.25 m); a
 #: million is 0.84 mm elements on the seed's 840 m line, far finer than any convergence
-#: study needs and about what the banded factorisation holds in a few hundred MB.
+#: study needs, so more is a unit slip.
 MAX_ELEMENTS = 1_000_000
-#: Most time steps a run may take: 16 800 on the seed case (0.05 m at 120 km/h); twenty
-#: million is over an hour of integration on this machine at the presets' mesh.
+#: Most time steps a run may take: 16 800 on the seed case (0.05 m at 120 km/h, 1.4 s
+#: on this machine); twenty million would take about half an hour at the seed's mesh.
 MAX_TIME_STEPS = 20_000_000
 #: Largest ω_c·Δt of the penalty contact, ω_c = √(K_c / m) with m the head mass per
 #: strip: at least 2π time steps per period of the contact spring. Past it the raw force
@@ -44,7 +44,7 @@ def check_run_size(catenary: Catenary, settings: RunSettings) -> None:
     ------
     InputError
         More than :data:`MAX_ELEMENTS` contact-wire elements or :data:`MAX_TIME_STEPS`
-        time steps, naming the setting and the value that would fit.
+        time steps, naming the setting and what the presets use.
     """
     elements = _elements(catenary, settings)
     if elements > MAX_ELEMENTS:
@@ -83,8 +83,9 @@ def check_contact_resolved(pantograph: Pantograph, settings: RunSettings) -> Non
         needed = MAX_CONTACT_OMEGA_DT / math.sqrt(stiffness / head_kg)
         raise InputError(
             f"contact stiffness {stiffness:g} N/m is too stiff for the time step "
-            f"{dt * 1000:.3g} ms: with {head_kg:g} kg of head per strip the contact would "
-            f"chatter (ω·Δt = {omega_dt:.2g} > {MAX_CONTACT_OMEGA_DT:g}); at this step keep "
+            f"{dt * 1000:.3g} ms: with {head_kg:g} kg of head per strip the step does not "
+            f"resolve the contact spring (ω·Δt = {omega_dt:.2g} > {MAX_CONTACT_OMEGA_DT:g}) "
+            "and the force would carry the integrator's error; at this step keep "
             f"K_c below {largest:.3g} N/m (the seed's is 50 000 N/m) or take steps of at "
             f"most {needed * 1000:.3g} ms"
         )
