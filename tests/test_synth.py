@@ -395,7 +395,7 @@ def test_cli_same_seed_same_files_other_seed_other_survey(tiny, tmp_path, capsys
         ({"--passes-per-day": None}, "give the traffic"),
         ({"--current-a": "-10"}, "--current-a"),
         ({"--years": "0"}, "--years"),
-        ({"--seed": "-1"}, "--seed: must be a whole number >= 0, got -1"),
+        ({"--seed": "-1"}, "seed must be a whole number >= 0, got -1"),
         ({"--truth-reverse-share": "2"}, "reverse share"),
         ({"--truth-point-mass": "5"}, "expected POSITION_M:MASS_KG"),
         ({"--truth-point-mass": "5:-2"}, "mass_kg must be a positive number"),

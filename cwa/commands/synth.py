@@ -135,8 +135,6 @@ def run(args) -> int:
     checked_workers(args.workers)
     if args.years < 1:
         raise InputError(f"--years: must be at least 1, got {args.years}")
-    if args.seed < 0:
-        raise InputError(f"--seed: must be a whole number >= 0, got {args.seed}")
     if args.current_a is not None and not (math.isfinite(args.current_a) and args.current_a >= 0):
         raise InputError(f"--current-a: the current must be >= 0 A, got {args.current_a:g}")
     monthly = passes_per_month(args.passes_per_day, args.passes_per_year)
