@@ -503,6 +503,9 @@ def synthesize_survey(
         wires_per_contact=catenary.contact_wires,
         bin_length_m=fine_step,
         stop_at_threshold=False,
+        # a wire thinner than any survey may hold ends the synthesis there, instead of
+        # evolving every year asked for and then refusing the survey
+        stop_below_mm=PLAUSIBLE_THICKNESS_MM[0],
     )
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -521,6 +524,7 @@ def synthesize_survey(
             else simulator,
         )
 
+    _check_not_worn_through(evolution, truth, start_m)
     messages = sorted({str(w.message) for w in caught})
     if any(isinstance(t, ArcingWear) for t in terms) and not np.any(
         evolution.contact_loss_percent > 0
@@ -605,6 +609,25 @@ def synthesize_survey(
         record=record,
     )
     return SyntheticSurvey(survey, truth_out, evolution)
+
+
+def _check_not_worn_through(evolution, truth: TruthSettings, start_m: float) -> None:
+    """Refuse a truth whose evolution stopped early, below the thinnest surveyable wire.
+
+    ``start_m`` is the model position of the survey's 0 m.
+    """
+    states = evolution.months.size - 1
+    if states >= truth.years:
+        return
+    last = evolution.thickness_mm[-1]
+    section = np.flatnonzero(evolution.in_section)
+    i = section[np.argmin(last[section])]
+    depth = "through" if last[i] <= 0 else f"down to {last[i]:.2f} mm"
+    raise InputError(
+        f"the truth wears the wire {depth} at {evolution.position_m[i] - start_m:g} m by "
+        f"the {truth.first_year + states - 1} campaign, below the "
+        f"{PLAUSIBLE_THICKNESS_MM[0]:g} mm a survey may hold; give fewer passes or fewer years"
+    )
 
 
 def _check_readable(survey: pd.DataFrame) -> None:

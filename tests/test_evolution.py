@@ -218,6 +218,23 @@ def test_time_to_threshold_is_interpolated_and_stops_the_run():
     assert not_reached.min_thickness_mm()[-1] > threshold_mm
 
 
+def test_stop_below_ends_after_the_interval_that_passes_it_threshold_or_not():
+    first = _constant_run(horizon_months=2.0)
+    loss_per_interval = 12.0 - first.min_thickness_mm()[-1]
+    # a stop two and a half first intervals' loss below nominal is passed inside the
+    # horizon, after more than one interval (asserted below on the run to the horizon)
+    stop_mm = 12.0 - 2.5 * loss_per_interval
+    full = _constant_run(horizon_months=12.0, stop_at_threshold=False)
+    expected = int(np.flatnonzero(full.min_thickness_mm() < stop_mm)[0])
+    assert 1 < expected < full.months.size - 1
+    stopped = _constant_run(horizon_months=12.0, stop_at_threshold=False, stop_below_mm=stop_mm)
+    assert stopped.months.size == expected + 1
+    np.testing.assert_allclose(stopped.thickness_mm, full.thickness_mm[: expected + 1])
+    assert stopped.min_thickness_mm()[-2] >= stop_mm > stopped.min_thickness_mm()[-1]
+    with pytest.raises(InputError, match="stop thickness must be > 0 mm"):
+        _settings(stop_below_mm=0.0)
+
+
 def test_initial_state_from_a_thickness_loss():
     from cwa.sim.model import ContactOffset
 

@@ -470,3 +470,20 @@ def test_the_replacement_threshold_is_flagged_by_the_campaign_that_first_passes_
     quiet = _synth(truth=_truth(passes_per_month=300.0))
     assert quiet.evolution.months_to_threshold is None
     assert not any("replacement threshold" in m for m in quiet.truth.record["warnings"])
+
+
+def test_a_truth_worn_below_a_surveyable_wire_stops_the_year_it_gets_there():
+    # on the stand-in, 400 000 passes a month wear the thinnest bin below the 2 mm a
+    # survey may hold in the second year: a forty-year truth is refused after two years
+    # of simulations, not forty, and names that campaign
+    calls = []
+    with pytest.raises(InputError, match=r"by the 2022 campaign, below the 2 mm") as caught:
+        _synth(truth=_truth(passes_per_month=400000.0, years=40), simulator=_recording(calls))
+    assert "give fewer passes or fewer years" in str(caught.value)
+    two_years = []
+    with pytest.raises(InputError, match="below the 2 mm a survey may hold"):
+        _synth(truth=_truth(passes_per_month=400000.0, years=2), simulator=_recording(two_years))
+    assert len(calls) == len(two_years) > 0
+    # one year fewer is a survey, however thin
+    made = _synth(truth=_truth(passes_per_month=400000.0, years=1))
+    assert made.evolution.months.size == 2

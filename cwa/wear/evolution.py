@@ -172,6 +172,11 @@ class EvolutionSettings:
         End the evolution when the threshold is reached within an interval (the last
         state is then the state at that moment). An initial state already at the
         threshold gives ``months_to_threshold`` = 0 and runs to the horizon.
+    stop_below_mm : float or None
+        End the evolution after the interval in which the thinnest bin of the analysed
+        section falls below this residual thickness [mm], whatever ``stop_at_threshold``
+        says; None runs on. :func:`cwa.synth.synthesize_survey` stops at the thinnest
+        wire a survey may hold, since no campaign of a thinner wire can be written.
     """
 
     speeds: SpeedDistribution
@@ -183,6 +188,7 @@ class EvolutionSettings:
     bin_length_m: float = DEFAULT_BIN_LENGTH_M
     threshold_mm: float | None = None
     stop_at_threshold: bool = True
+    stop_below_mm: float | None = None
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.total_current_a) and self.total_current_a >= 0):
@@ -200,6 +206,10 @@ class EvolutionSettings:
             math.isfinite(self.threshold_mm) and self.threshold_mm > 0
         ):
             raise InputError(f"the threshold must be > 0 mm, got {self.threshold_mm:g}")
+        if self.stop_below_mm is not None and not (
+            math.isfinite(self.stop_below_mm) and self.stop_below_mm > 0
+        ):
+            raise InputError(f"the stop thickness must be > 0 mm, got {self.stop_below_mm:g}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -535,6 +545,10 @@ def evolve_wear(
             thick.append(state.thickness_mm)
             per_pass.append(rate)
             if reached and evolution.stop_at_threshold:
+                break
+            if evolution.stop_below_mm is not None and (
+                np.min(state.thickness_mm[in_section]) < evolution.stop_below_mm
+            ):
                 break
     finally:
         if executor is not None:
