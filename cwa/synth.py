@@ -411,8 +411,9 @@ def synthesize_survey(
     InputError
         Bad truth settings, an effect needing a current that is not given, reverse
         traffic on a line without span-symmetric droppers, a second pantograph on a
-        pantograph of several strips, a line too short for the section and offsets, or
-        a seed that is not a whole number >= 0.
+        pantograph of several strips, a line too short for the section and offsets, a
+        seed that is not a whole number >= 0, or a truth that wears a bin below the
+        thinnest wire a survey may hold (``cwa.survey.PLAUSIBLE_THICKNESS_MM``).
     """
     if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
         # numpy's SeedSequence takes only non-negative integers
