@@ -346,6 +346,11 @@ def findings_to_dict(findings: list[SeriesFindings], settings: AnalysisSettings)
                         }
                         for y, (m, c, d, loss) in a.given_distance.items()
                     },
+                    # estimated offsets matched almost as well elsewhere in the search
+                    "ambiguous_match": {
+                        str(y): {"shift_m": _num(m, 4), "correlation": _num(c, 4)}
+                        for y, (m, c) in a.ambiguous_match.items()
+                    },
                     "flat_years": [int(y) for y in a.flat_years],
                 },
                 "missing_bins": gaps,

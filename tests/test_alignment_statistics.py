@@ -7,6 +7,8 @@ import pandas as pd
 import pytest
 
 from cwa.analysis.alignment import (
+    AMBIGUITY_EXCLUSION_M,
+    AMBIGUITY_MARGIN,
     FAR_MATCH_MARGIN,
     GIVEN_DISTANCE_BASE_M,
     GIVEN_DISTANCE_M_PER_MM,
@@ -80,6 +82,43 @@ def test_a_campaign_measured_the_other_way_is_named_with_its_reflection(seed):
     fixed = align_survey(_tidy(df.sort_values(["year", "position_m"])))[0]
     assert fixed.shift_m[2023] == pytest.approx(0.0, abs=0.25)
     assert alignment_notes(fixed) == []
+
+
+def _dropper_stretch(seed: int, shift_m: float, length_m: float = 60.0) -> pd.DataFrame:
+    """Two campaigns of a short stretch whose wear is a dip every 5.5 m (the dropper
+    spacing) over a faint texture: the second, 0.05 mm more worn, reported ``shift_m``
+    short of its true position; coach noise 0.03 mm, 0.1 mm resolution."""
+    rng = np.random.default_rng(seed)
+    x = np.arange(0.0, length_m + 20.0, 0.05)
+    wire = 11.0 - 0.3 * np.exp(-0.5 * ((np.mod(x, 5.5) - 2.75) / 0.4) ** 2)
+    wire = wire + 0.02 * rng.standard_normal(x.size)
+    rows = []
+    reported = 5.0 + np.arange(0.0, length_m, 0.5)
+    for k, (year, shift) in enumerate(((2021, 0.0), (2022, shift_m))):
+        for r in reported:
+            inside = wire[np.abs(x - (r + shift)) < 0.25] - 0.05 * k
+            noise = 0.03 * rng.standard_normal()
+            rows.append((year, r, round(inside.mean() + noise, 1), round(inside.min() + noise, 1)))
+    columns = ["year", "position_m", "avg_thickness_mm", "min_thickness_mm"]
+    return pd.DataFrame(rows, columns=columns)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_an_offset_a_dropper_spacing_from_an_equal_match_is_named_ambiguous(seed):
+    # On 60 m of wear that repeats every 5.5 m, the texture cannot tell the true 1.0 m
+    # from 1.0 ± 5.5 m: the search keeps one of them (any may win, within the 0.25 m the
+    # alignment is held to elsewhere) and names the next best, a dropper spacing away
+    series = align_survey(_tidy(_dropper_stretch(seed, 1.0)))[0]
+    used = series.shift_m[2022]
+    assert abs((used - 1.0) / 5.5 - round((used - 1.0) / 5.5)) * 5.5 < 0.25
+    (rival_m, rival_corr) = series.ambiguous_match[2022]
+    assert abs(abs(rival_m - used) - 5.5) < 0.25
+    assert abs(rival_m - used) > AMBIGUITY_EXCLUSION_M
+    assert rival_corr >= series.correlation[2022] - AMBIGUITY_MARGIN
+    (note,) = alignment_notes(series)
+    assert note.startswith("alignment of 2022: ambiguous") and f"{rival_m:+.2f} m" in note
+    # an ambiguous offset is named, not counted as a wrong one
+    assert doubtful_years(series) == []
 
 
 def test_a_campaign_unrelated_to_the_reference_is_doubtful():

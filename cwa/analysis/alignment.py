@@ -52,6 +52,20 @@ GIVEN_MISMATCH_MARGIN = 0.3
 #: 0.25 or 0.5 m off, the two rules name 13 and 49 of 63.
 GIVEN_DISTANCE_BASE_M = 0.1
 GIVEN_DISTANCE_M_PER_MM = 0.5
+#: An estimated offset is ambiguous where the texture matches the reference almost as
+#: well (within AMBIGUITY_MARGIN in normalised correlation, both refined below a bin) at
+#: an offset more than AMBIGUITY_EXCLUSION_M away, outside the main peak: wear that
+#: repeats every dropper spacing matches itself a dropper spacing away, and on a short
+#: stretch there is too little other texture to tell the two apart. Measured on four
+#: example surveys of 1200 m cut at random places into stretches (2026-12-25; 180
+#: offsets per length): the estimate was off by more than 1 m (by 4–10 m, mostly a
+#: dropper spacing) on 17 offsets of 20 m stretches, 13 of 40 m, 2 of 60 m, 1 of 100 m,
+#: 1 of 150 m and none of 300 m, and this names 7, 11, 2, 1 and 1 of them; it names
+#: 9 %, 10 %, 8 %, 1 % and 2 % of the right ones, none of 300 m or more, nor any of
+#: the 72 on the 600 m example surveys or of the trial surveys. On 20 m the search
+#: itself is too short (a quarter of the stretch): most misses sit at its edge.
+AMBIGUITY_MARGIN = 0.1
+AMBIGUITY_EXCLUSION_M = 1.5
 #: Running-median window [m] removed before correlating: keeps the local texture,
 #: drops the slow wear trend that differs from year to year.
 DETREND_WINDOW_M = 15.0
@@ -107,6 +121,12 @@ class AlignedSeries:
         estimate than a worn pattern moving along the wire explains
         (:data:`GIVEN_DISTANCE_M_PER_MM`): the estimate [m], its correlation, the
         distance allowed [m] and the campaign's mean loss since the reference [mm].
+    ambiguous_match : dict of int to (float, float)
+        Estimated campaigns whose texture matches the reference almost as well (within
+        :data:`AMBIGUITY_MARGIN`) at an offset more than :data:`AMBIGUITY_EXCLUSION_M`
+        from the one used, inside the search: that offset [m] and its correlation (a
+        short stretch whose wear repeats every dropper spacing, say). The one used is
+        the better match; it is reported as uncertain, not moved.
     flat_years : tuple of int
         Campaigns with no texture to correlate on the grid (a new wire measured to the
         coach's resolution, say): no offset could be estimated against or for them.
@@ -132,6 +152,7 @@ class AlignedSeries:
     flat_years: tuple[int, ...] = ()
     given_mismatch: dict = field(default_factory=dict)
     given_distance: dict = field(default_factory=dict)
+    ambiguous_match: dict = field(default_factory=dict)
     max_shift_m: float = DEFAULT_MAX_SHIFT_M
 
     def thickness(self, kind: str) -> np.ndarray:
@@ -253,22 +274,9 @@ def estimate_shift(
     peak_correlation : float
         Normalised correlation at the peak (1 = identical texture).
     """
-    ref = _detrended(reference_mm, sampling_interval_m)
-    oth = _detrended(other_mm, sampling_interval_m)
-    n = ref.size
-    max_lag = n // 4
-    if np.isfinite(max_shift_m):
-        max_lag = min(int(np.ceil(max_shift_m / sampling_interval_m)), max_lag)
-    # FFT cross-correlation c[L] = sum_i ref[i + L] * oth[i] over the overlap.
-    size = 1 << int(np.ceil(np.log2(2 * n)))
-    spec = np.fft.rfft(ref, size) * np.conj(np.fft.rfft(oth, size))
-    full = np.fft.irfft(spec, size)
-    lags = np.arange(-max_lag, max_lag + 1)
-    corr = full[lags % size]
-    norm = np.sqrt(np.sum(ref * ref) * np.sum(oth * oth))
-    if norm <= 0.0:
+    lags, corr = _correlation_by_lag(reference_mm, other_mm, sampling_interval_m, max_shift_m)
+    if corr is None:
         return 0.0, 0.0
-    corr = corr / norm
     k = int(np.argmax(corr))
     frac = 0.0
     if 0 < k < corr.size - 1:
@@ -278,6 +286,47 @@ def estimate_shift(
             frac = 0.5 * (c0 - c2) / denom
     # A feature at reference position x appears in `other` at x - L: adding L aligns.
     return float((lags[k] + frac) * sampling_interval_m), float(corr[k])
+
+
+def _correlation_by_lag(
+    reference_mm: np.ndarray, other_mm: np.ndarray, sampling_interval_m: float, max_shift_m: float
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """Lags [bins] within ``max_shift_m`` (and a quarter of the grid) and the normalised
+    correlation of the detrended profiles at each (None if either has no texture)."""
+    ref = _detrended(reference_mm, sampling_interval_m)
+    oth = _detrended(other_mm, sampling_interval_m)
+    n = ref.size
+    max_lag = n // 4
+    if np.isfinite(max_shift_m):
+        max_lag = min(int(np.ceil(max_shift_m / sampling_interval_m)), max_lag)
+    lags = np.arange(-max_lag, max_lag + 1)
+    norm = np.sqrt(np.sum(ref * ref) * np.sum(oth * oth))
+    if norm <= 0.0:
+        return lags, None
+    # FFT cross-correlation c[L] = sum_i ref[i + L] * oth[i] over the overlap.
+    size = 1 << int(np.ceil(np.log2(2 * n)))
+    spec = np.fft.rfft(ref, size) * np.conj(np.fft.rfft(oth, size))
+    full = np.fft.irfft(spec, size)
+    return lags, full[lags % size] / norm
+
+
+def _runner_up(
+    reference_mm: np.ndarray, other_mm: np.ndarray, sampling_interval_m: float, max_shift_m: float
+) -> tuple[float, float, float] | None:
+    """The best correlation of the search of :func:`estimate_shift`, and the best offset
+    farther than :data:`AMBIGUITY_EXCLUSION_M` from it [m, in the convention of
+    ``shift_m``] with its correlation; None where there is no texture or no such offset
+    inside the search."""
+    lags, corr = _correlation_by_lag(reference_mm, other_mm, sampling_interval_m, max_shift_m)
+    if corr is None:
+        return None
+    lag_m = lags * sampling_interval_m
+    k = int(np.argmax(corr))
+    away = np.abs(lag_m - lag_m[k]) > AMBIGUITY_EXCLUSION_M
+    if not away.any():
+        return None
+    j = int(np.argmax(np.where(away, corr, -np.inf)))
+    return float(corr[k]), float(lag_m[j]), float(corr[j])
 
 
 def align_series(
@@ -380,6 +429,7 @@ def align_series(
     mirror: dict[int, tuple[float, float]] = {}
     mismatch: dict[int, tuple[float, float]] = {}
     given_estimate: dict[int, tuple[float, float]] = {}
+    ambiguous: dict[int, tuple[float, float]] = {}
     for y in years:
         y = int(y)
         if y == ref_year:
@@ -410,6 +460,20 @@ def align_series(
         if _flat(prof):
             flat.append(y)
         shift[y], corr[y] = _refined_shift(prof, pos, y, max_shift_m)
+        other = _runner_up(ref_profile, prof, dx, max_shift_m)
+        if other is not None and other[2] >= other[0] - AMBIGUITY_MARGIN:
+            # refined as the offset used is, so that the two correlations compare
+            rival, _ = resample_to_grid(pos + other[1], profile(y), min_by_year[y], ref_grid, dx)
+            extra, rival_corr = estimate_shift(ref_profile, rival, dx, 2.0 * dx)
+            rival_m = other[1] + extra
+            if (
+                abs(rival_m - shift[y]) > AMBIGUITY_EXCLUSION_M
+                and rival_corr >= corr[y] - AMBIGUITY_MARGIN
+            ):
+                # kept even where the rival refines a little higher: swapping to it put
+                # more offsets a dropper spacing off on the stretches measured above (the
+                # search's overlap weighting favours the smaller offset, as GPS errors are)
+                ambiguous[y] = (rival_m, rival_corr)
         # The same over every offset the line allows: a campaign whose GPS is off by
         # more than the search finds a poor match inside it and gives no other sign.
         wide, wide_corr = estimate_shift(ref_profile, prof, dx, np.inf)
@@ -466,6 +530,7 @@ def align_series(
         flat_years=tuple(sorted(flat)),
         given_mismatch={y: (float(a), float(c)) for y, (a, c) in mismatch.items()},
         given_distance={y: tuple(float(v) for v in d) for y, d in distance.items()},
+        ambiguous_match={y: (float(a), float(c)) for y, (a, c) in ambiguous.items()},
         max_shift_m=float(max_shift_m),
         reported={
             int(y): (

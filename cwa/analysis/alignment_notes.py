@@ -2,7 +2,8 @@
 
 :func:`cwa.analysis.alignment.align_series` places every campaign; where its texture
 matches the reference far better elsewhere (beyond the search, with its positions
-reversed), hardly at all, or nowhere near a given offset, it records that on the
+reversed), almost as well elsewhere inside it, hardly at all, or nowhere near a given
+offset, it records that on the
 :class:`~cwa.analysis.alignment.AlignedSeries` instead of moving the campaign. This
 module turns those records into one-line warnings (``alignment of YEAR: ...``) that
 say what to do, and names the campaigns whose losses are then doubtful.
@@ -99,6 +100,19 @@ def alignment_notes(series: AlignedSeries) -> list[str]:
                 "give --campaign-offset if it is known"
             )
             named.add(year)
+    for year, (other_m, other_corr) in sorted(series.ambiguous_match.items()):
+        if year in named or year in doubtful:
+            continue
+        notes.append(
+            f"alignment of {year}: ambiguous: its texture matches the "
+            f"{series.reference_year} campaign's almost as well at {other_m:+.2f} m "
+            f"(correlation {other_corr:.2f}) as at the {series.shift_m[year]:+.2f} m used "
+            f"({series.correlation[year]:.2f}); on a short stretch, wear that repeats every "
+            "dropper spacing matches itself a dropper spacing away. If the other offset is "
+            "right, the campaign's losses and irregularities are wrong: give "
+            "--campaign-offset if it is known"
+        )
+        named.add(year)
     for year in doubtful:
         if year not in named:
             peak = series.correlation[year]
