@@ -57,7 +57,7 @@ GIVEN_DISTANCE_M_PER_MM = 0.5
 #: an offset more than AMBIGUITY_EXCLUSION_M away, outside the main peak: wear that
 #: repeats every dropper spacing matches itself a dropper spacing away, and on a short
 #: stretch there is too little other texture to tell the two apart. Measured on four
-#: example surveys of 1200 m cut at random places into stretches (2026-12-25; 180
+#: example surveys of 1200 m cut at random places into stretches (2026-12-24; 180
 #: offsets per length): the estimate was off by more than 1 m (by 4–10 m, mostly a
 #: dropper spacing) on 17 offsets of 20 m stretches, 13 of 40 m, 2 of 60 m, 1 of 100 m,
 #: 1 of 150 m and none of 300 m, and this names 7, 11, 2, 1 and 1 of them; it names
