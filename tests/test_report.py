@@ -279,7 +279,7 @@ def test_a_simulation_cache_without_the_model_options_is_refused(survey_csv, tmp
     assert not out.exists() and not cache.exists()
 
 
-def test_a_misplaced_campaign_is_cautioned_above_the_actions(survey_csv, tmp_path):
+def test_a_misplaced_campaign_is_cautioned_above_the_actions(survey_csv, tmp_path, capsys):
     # One campaign's positions read 15 m long, beyond the ±10 m the alignment searches:
     # the action table then holds ghosts, and the report says so before it.
     moved = pd.read_csv(survey_csv)
@@ -295,6 +295,12 @@ def test_a_misplaced_campaign_is_cautioned_above_the_actions(survey_csv, tmp_pat
     caution = actions.index("Caution: alignment of 2023")
     assert caution < actions.index("Irregularities needing action")
     assert "--campaign-offset 2023:" in actions
+    # and on the terminal, as cwa analyze says it
+    capsys.readouterr()
+    loud = tmp_path / "loud"
+    assert main(["report", str(path), *GEOMETRY, "--figures", "0", "--out", str(loud)]) == 0
+    err = capsys.readouterr().err
+    assert "warning: alignment of 2023" in err and "--campaign-offset 2023:" in err
     plain = tmp_path / "p"
     assert (
         main(

@@ -218,6 +218,14 @@ class _Tqdm:
         self._bar.close()
 
 
+def print_alignment_warnings(findings) -> None:
+    """The alignment warnings of every series, on stderr, one line each."""
+    for f in findings:
+        for w in f.warnings:
+            if w.startswith("alignment of"):
+                print(f"  warning: {_where(f)}{w}", file=sys.stderr, flush=True)
+
+
 def _where(f) -> str:
     """'section S wire W: ' as far as the survey names them ('' for a plain survey)."""
     parts = []
@@ -239,10 +247,7 @@ def _summary(findings, out_dir: Path, seconds: float) -> None:
         f"{n_irr} irregularit{'y' if n_irr == 1 else 'ies'}, {len(urgent)} need action"
     )
     # A misplaced campaign makes the losses and irregularities below wrong: say so first.
-    for f in findings:
-        for w in f.warnings:
-            if w.startswith("alignment of"):
-                print(f"  warning: {_where(f)}{w}", file=sys.stderr, flush=True)
+    print_alignment_warnings(findings)
     for f in findings[:5]:
         t = f.trends.get("avg") or next(iter(f.trends.values()))
         rate = t.mean_loss.rate_mm_per_year
