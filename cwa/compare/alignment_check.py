@@ -14,7 +14,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from cwa.analysis.alignment import AlignedSeries, estimate_shift, resample_to_grid
-from cwa.compare.noise_floor import NoiseFloor, offsets_since_reference
+from cwa.compare.noise_floor import NoiseFloor, offsets_since_reference, yearly_loss_noise_floor
 
 #: Gap between the alignment and the model's forecast worth a warning [m]: a fifth of
 #: the 0.5 m bin, twice what the correlation alignment achieves on a lightly worn wire.
@@ -160,3 +160,44 @@ def forecast_alignment_check(
         for k in range(1, len(years))
         if years[k] in offset and years[k - 1] in offset
     }
+
+
+def check_alignment(
+    series: AlignedSeries,
+    measured: np.ndarray,
+    forecast_mm: np.ndarray,
+    noise: NoiseFloor,
+    given_sigma_m: float,
+) -> tuple[dict[int, float], dict[int, float], NoiseFloor | None, list[str]]:
+    """The alignment check against the base model's forecast [mm] of every interval
+    (:mod:`cwa.compare.alignment_check`): each campaign's offset from it [m], the
+    campaigns it would place elsewhere [m], the noise floor with its offsets, and
+    notes. Not run where campaign offsets were given (``given_sigma_m``: their
+    uncertainty [m], which the notes state)."""
+    notes: list[str] = []
+    given = [int(y) for y in series.given_years]
+    alignment_check: dict[int, float] = {}
+    misplaced: dict[int, float] = {}
+    noise_checked = None
+    if given:
+        # The check looks for an alignment that followed a moving pattern; a campaign
+        # placed where the user says is on the wire, and would show the pattern's own
+        # movement as an offset.
+        notes.append(
+            f"campaign offsets given for {', '.join(map(str, given))}: the alignment check "
+            "against the base model's forecast is not run; the noise floor takes each "
+            f"given offset as uncertain by {given_sigma_m:g} m"
+        )
+    else:
+        alignment_check = forecast_alignment_check(series, measured, forecast_mm)
+        noise_checked = yearly_loss_noise_floor(series, relative_shift_m=alignment_check)
+        misplaced = misplaced_campaigns(alignment_check, series)
+        for year, gap in misplaced.items():
+            notes.append(
+                f"campaign {year}: the base model's forecast of it lines up {gap:+.2f} m from "
+                "where the alignment put it; the wear pattern may have moved along the wire "
+                "(heavy wear grows downstream) and the alignment followed it, an error the "
+                f"noise floor does not include ({OFFSET_REMEDY})"
+            )
+        notes.extend(checked_floor_notes(noise, noise_checked))
+    return alignment_check, misplaced, noise_checked, notes

@@ -28,10 +28,12 @@ Wang et al. 2018, ``seeds/thickness-analysis-wang.txt`` §6.3, eqs. 15–16, Fig
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from cwa.analysis.alignment import AlignedSeries
 from cwa.compare.locations import distance_to_nearest_m
 from cwa.errors import InputError
 
@@ -245,3 +247,27 @@ def overlap_scores(
         normalised_loss=scaled,
         severe_cut=float(cut),
     )
+
+
+def interval_overlap_scores(
+    series: AlignedSeries, runs: Sequence, offset_m: float, nominal_mm: float
+) -> list[OverlapScores]:
+    """The seed's binarisation of each interval (eqs. 15–16): the force of ``runs[k]``
+    (the nominal-speed run on year k's wire) within the survey's extent against the
+    normalised minimum-thickness loss of year k+1. ``offset_m`` is the model position
+    of survey 0 m."""
+    position = np.asarray(series.position_m, dtype=float)
+    dx = float(series.sampling_interval_m)
+    overlap = []
+    for k, run in enumerate(runs):
+        x_force = run.force_position_m - offset_m
+        keep = (x_force >= position[0] - dx / 2) & (x_force <= position[-1] + dx / 2)
+        overlap.append(
+            overlap_scores(
+                x_force[keep],
+                run.contact_force_n[keep],
+                position,
+                nominal_mm - series.min_thickness_mm[k + 1],
+            )
+        )
+    return overlap

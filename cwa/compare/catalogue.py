@@ -19,7 +19,15 @@ import sys
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 
-from cwa.compare.effects import KNOWN_NEEDS, Effect, EffectParameter, builtin_effects
+from cwa.compare.dynamic import dynamic_effects, is_dynamic, is_searched
+from cwa.compare.effects import (
+    KNOWN_NEEDS,
+    Effect,
+    EffectParameter,
+    builtin_effects,
+    check_needs,
+)
+from cwa.compare.simulations import CompareCase
 from cwa.errors import InputError
 from cwa.sim.model import RunSettings
 
@@ -260,3 +268,88 @@ def select_effects(names: Iterable[str], catalogue: Mapping[str, Effect]) -> tup
             raise InputError(f"effect {name!r} is listed twice")
         chosen.append(catalogue[name])
     return tuple(chosen)
+
+
+def checked_effects(
+    baseline: Sequence[str],
+    additions: Sequence[str],
+    extra_effects: Sequence[Effect],
+    candidates: Sequence[str] | None,
+    case: CompareCase,
+) -> tuple[dict[str, object], list[str], list]:
+    """The catalogue with the user's effects, the chosen effects (baseline then
+    additions) and the baseline's wear terms; an unknown, repeated or unfed effect, or
+    a baseline without a wear term, is refused."""
+    catalogue: dict[str, object] = {**builtin_effects(), **dynamic_effects()}
+    for effect in extra_effects:
+        if effect.name in catalogue:
+            raise InputError(f"effect name {effect.name!r} is already in the catalogue")
+        catalogue[effect.name] = effect
+    chosen = list(baseline) + list(additions)
+    for name in chosen + list(candidates or ()):
+        if name not in catalogue:
+            raise InputError(
+                f"unknown effect {name!r}; known effects: {', '.join(sorted(catalogue))}"
+            )
+    if len(set(chosen)) != len(chosen):
+        raise InputError(f"an effect is listed twice in {chosen}")
+    check_needs([catalogue[n] for n in chosen], case.available)
+    wear_terms = [
+        catalogue[n]
+        for n in baseline
+        if not is_dynamic(catalogue[n]) and not is_searched(catalogue[n])
+    ]
+    if not wear_terms:
+        raise InputError("the baseline needs at least one wear-term effect (e.g. mechanical)")
+    return catalogue, chosen, wear_terms
+
+
+def effects_to_try(
+    catalogue: Mapping[str, object],
+    chosen: Sequence[str],
+    candidates: Sequence[str] | None,
+    case: CompareCase,
+) -> tuple[dict[str, tuple], dict[str, str]]:
+    """The effects the comparison simulates or fits, and why the others are left out.
+
+    ``tried`` maps a name to (effect, runs): runs None for a wear term, () for a
+    searched effect (its runs come after the search), else the dynamic effect's
+    checked (settings, weight) runs. ``not_tried`` maps a candidate to the reason. A
+    chosen effect that cannot be tried raises instead.
+    """
+    not_tried: dict[str, str] = {}
+    tried: dict[str, tuple] = {}
+    for name, effect in catalogue.items():
+        if candidates is not None and name not in chosen and name not in candidates:
+            continue
+        missing = [n for n in effect.needs if n not in case.available]
+        if missing and name not in chosen:
+            not_tried[name] = f"needs {' and '.join(missing)}"
+            continue
+        if is_searched(effect):
+            tried[name] = (effect, ())  # its runs come after the search
+        elif is_dynamic(effect):
+            try:
+                returned = effect.runs(case.run_settings, case.speeds)
+            except InputError as exc:
+                if name in chosen:
+                    raise
+                not_tried[name] = str(exc)
+                continue
+            except Exception as exc:  # a bug in a user's runs() is an input error
+                raise InputError(
+                    f"effect {name!r}: runs(settings, speeds) failed: {type(exc).__name__}: {exc}"
+                ) from exc
+            # outside the try: a broken result of a user's candidate is an error, not
+            # an effect quietly left untried
+            runs = check_dynamic_runs(name, returned)
+            if any(s.reverse for s, _ in runs) and not case.catenary.is_mirror_symmetric:
+                reason = "reverse running needs droppers placed symmetrically in the span"
+                if name in chosen:
+                    raise InputError(f"effect {name!r}: {reason}")
+                not_tried[name] = reason
+                continue
+            tried[name] = (effect, runs)
+        else:
+            tried[name] = (effect, None)
+    return tried, not_tried

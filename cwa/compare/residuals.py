@@ -23,6 +23,7 @@ which would make a weak correlation of two smooth quantities look certain.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
@@ -34,9 +35,11 @@ from statsmodels.tsa.stattools import acf
 
 from cwa.analysis.gaps import bridge_gaps
 from cwa.analysis.spectrum import ARSpectrum, SpectralPeak, ar_spectrum, spectral_peaks
-from cwa.compare.locations import LOCATION_CLASSES
+from cwa.compare.locations import LOCATION_CLASSES, distance_to_nearest_m, structure_positions
 from cwa.compare.noise_floor import PairNoise
+from cwa.compare.periodicity import SpanPeriodicity, span_periodicity
 from cwa.errors import InputError
+from cwa.sim.model import Catenary
 
 DEFAULT_WINDOW_M = 2.0
 DEFAULT_Z = 4.0
@@ -389,3 +392,64 @@ def correlation_p_value(r: float, n_effective: float) -> float:
         return 0.0
     t_value = abs(r) * np.sqrt(dof / (1.0 - r * r))
     return float(2.0 * student_t.sf(t_value, dof))
+
+
+@dataclass(frozen=True)
+class ResidualExamination:
+    """What :func:`examine_residual` finds in a residual (issue 5 item 2)."""
+
+    failures: list[ResidualSegment]
+    by_class: dict[str, ClassStatistics]
+    spectrum: ResidualSpectrum | None
+    periodicity: SpanPeriodicity | None
+    correlations: list[Correlation]
+    notes: list[str]
+
+
+def examine_residual(
+    position: np.ndarray,
+    residual: np.ndarray,
+    pair_noise,
+    classes: np.ndarray,
+    simulated: Mapping[str, np.ndarray],
+    catenary: Catenary,
+    survey_offset_m: float | None,
+    dx: float,
+) -> ResidualExamination:
+    """The held-out residual [mm] on bins of ``dx`` [m] examined (issue 5 item 2): its
+    significant stretches,
+    its statistics by location class, its spectrum, its repetition span after span, its
+    correlation with the simulated quantities, and notes on what could not be done.
+    ``survey_offset_m`` is the model position of survey 0 m (None: the start of the
+    catenary's analysed section)."""
+    notes: list[str] = []
+    failures = residual_segments(position, residual, pair_noise, classes, simulated)
+    by_class = residual_by_class(residual, classes)
+    structure = structure_positions(catenary, survey_offset_m)
+    try:
+        spectrum = residual_spectrum(
+            residual,
+            dx,
+            span_m=structure.span_m,
+            dropper_spacing_m=(
+                None if math.isnan(structure.dropper_spacing_m) else structure.dropper_spacing_m
+            ),
+        )
+    except InputError as exc:
+        spectrum = None
+        notes.append(f"no residual spectrum: {exc}")
+    try:
+        periodicity = span_periodicity(
+            residual, position, structure.span_m, float(structure.support_m[0]), dx
+        )
+    except InputError as exc:
+        periodicity = None
+        notes.append(f"the residual is not folded on the span: {exc}")
+    quantities = standard_quantities(
+        position,
+        simulated["mean_force_n"],
+        simulated["contact_loss_fraction"],
+        distance_to_nearest_m(position, structure.support_m),
+    )
+    correlations = residual_correlations(residual, quantities)
+    return ResidualExamination(failures, by_class, spectrum, periodicity, correlations, notes)

@@ -44,12 +44,9 @@ import numpy as np
 from cwa.analysis.alignment import AlignedSeries
 from cwa.analysis.alignment_notes import alignment_notes, doubtful_years
 from cwa.compare.alignment_check import (
-    OFFSET_REMEDY,
-    checked_floor_notes,
-    forecast_alignment_check,
-    misplaced_campaigns,
+    check_alignment,
 )
-from cwa.compare.binarisation import OverlapScores, overlap_scores
+from cwa.compare.binarisation import OverlapScores, interval_overlap_scores
 from cwa.compare.calibration import (
     Candidate,
     HeldOutResult,
@@ -58,37 +55,26 @@ from cwa.compare.calibration import (
     error_ladder,
     rank_candidates,
 )
-from cwa.compare.catalogue import check_dynamic_runs
+from cwa.compare.catalogue import checked_effects, effects_to_try
 from cwa.compare.dynamic import (
-    dynamic_effects,
     dynamic_signature_mm,
-    is_dynamic,
-    is_searched,
 )
 from cwa.compare.effects import (
     Effect,
     IntervalConditions,
-    builtin_effects,
-    check_needs,
 )
 from cwa.compare.locations import (
-    distance_to_nearest_m,
     model_position_m,
-    structure_positions,
     survey_location_classes,
 )
 from cwa.compare.noise_floor import SHIFT_UNCERTAINTY_BINS, NoiseFloor, yearly_loss_noise_floor
-from cwa.compare.periodicity import SpanPeriodicity, span_periodicity
+from cwa.compare.periodicity import SpanPeriodicity
 from cwa.compare.residuals import (
     ClassStatistics,
     Correlation,
     ResidualSegment,
     ResidualSpectrum,
-    residual_by_class,
-    residual_correlations,
-    residual_segments,
-    residual_spectrum,
-    standard_quantities,
+    examine_residual,
 )
 from cwa.compare.scores import block_means, yearly_loss_mm
 from cwa.compare.search import search_effects
@@ -272,27 +258,9 @@ def compare_survey(
         An unknown or repeated effect, a chosen effect lacking its inputs, a survey
         outside the simulated line, fewer than two campaigns.
     """
-    catalogue: dict[str, object] = {**builtin_effects(), **dynamic_effects()}
-    for effect in extra_effects:
-        if effect.name in catalogue:
-            raise InputError(f"effect name {effect.name!r} is already in the catalogue")
-        catalogue[effect.name] = effect
-    chosen = list(baseline) + list(additions)
-    for name in chosen + list(candidates or ()):
-        if name not in catalogue:
-            raise InputError(
-                f"unknown effect {name!r}; known effects: {', '.join(sorted(catalogue))}"
-            )
-    if len(set(chosen)) != len(chosen):
-        raise InputError(f"an effect is listed twice in {chosen}")
-    check_needs([catalogue[n] for n in chosen], case.available)
-    wear_terms = [
-        catalogue[n]
-        for n in baseline
-        if not is_dynamic(catalogue[n]) and not is_searched(catalogue[n])
-    ]
-    if not wear_terms:
-        raise InputError("the baseline needs at least one wear-term effect (e.g. mechanical)")
+    catalogue, chosen, wear_terms = checked_effects(
+        baseline, additions, extra_effects, candidates, case
+    )
     if not isinstance(max_workers, int) or max_workers < 1:
         raise InputError(f"max_workers must be a positive integer, got {max_workers!r}")
     if series.years.size < 2:
@@ -300,41 +268,7 @@ def compare_survey(
 
     # A campaign placed at a wrong offset makes every loss it enters wrong.
     notes: list[str] = alignment_notes(series)
-    not_tried: dict[str, str] = {}
-    tried = {}
-    for name, effect in catalogue.items():
-        if candidates is not None and name not in chosen and name not in candidates:
-            continue
-        missing = [n for n in effect.needs if n not in case.available]
-        if missing and name not in chosen:
-            not_tried[name] = f"needs {' and '.join(missing)}"
-            continue
-        if is_searched(effect):
-            tried[name] = (effect, ())  # its runs come after the search
-        elif is_dynamic(effect):
-            try:
-                returned = effect.runs(case.run_settings, case.speeds)
-            except InputError as exc:
-                if name in chosen:
-                    raise
-                not_tried[name] = str(exc)
-                continue
-            except Exception as exc:  # a bug in a user's runs() is an input error
-                raise InputError(
-                    f"effect {name!r}: runs(settings, speeds) failed: {type(exc).__name__}: {exc}"
-                ) from exc
-            # outside the try: a broken result of a user's candidate is an error, not
-            # an effect quietly left untried
-            runs = check_dynamic_runs(name, returned)
-            if any(s.reverse for s, _ in runs) and not case.catenary.is_mirror_symmetric:
-                reason = "reverse running needs droppers placed symmetrically in the span"
-                if name in chosen:
-                    raise InputError(f"effect {name!r}: {reason}")
-                not_tried[name] = reason
-                continue
-            tried[name] = (effect, runs)
-        else:
-            tried[name] = (effect, None)
+    tried, not_tried = effects_to_try(catalogue, chosen, candidates, case)
 
     position = np.asarray(series.position_m, dtype=float)
     dx = float(series.sampling_interval_m)
@@ -391,24 +325,7 @@ def compare_survey(
         return interval_conditions(position, passes, initial[k], wire, by_settings[k], runs)
 
     base_intervals = [conditions(k, base_runs) for k in range(n_intervals)]
-    signatures = {}
-    for name, (effect, runs) in tried.items():
-        if runs == ():
-            continue  # searched: below
-        if runs is None:
-            columns = [np.asarray(effect.loss_mm(iv), dtype=float) for iv in base_intervals]
-        else:
-            columns = [
-                dynamic_signature_mm(base_intervals[k], conditions(k, runs), wear_terms)
-                for k in range(n_intervals)
-            ]
-        for column in columns:
-            if column.shape != position.shape:
-                raise InputError(
-                    f"effect {name!r} returned a loss of shape {column.shape}, "
-                    f"expected {position.shape}"
-                )
-        signatures[name] = np.stack(columns)
+    signatures = _signatures(tried, base_intervals, conditions, wear_terms, position.shape)
 
     searching = {n: e for n, (e, r) in tried.items() if r == ()}
     searched: dict[str, dict] = {}
@@ -438,31 +355,9 @@ def compare_survey(
         )
         signatures.update(found)
 
-    training = slice(0, max(1, n_intervals - 1))
-    intervals = "interval" if n_intervals <= 2 else "intervals"
-    for name in list(signatures):
-        active = int(np.sum(np.abs(np.nan_to_num(signatures[name][training])) > 0))
-        if active >= MIN_TRAINING_BINS:
-            continue
-        bins = f"{active} bin" if active == 1 else f"{active} bins"
-        if name in chosen:
-            notes.append(
-                f"effect {name!r} leaves no loss in the calibration {intervals} (its "
-                "mechanism, e.g. contact loss, is absent there): its factor cannot be "
-                "fitted and it adds nothing"
-                if active == 0
-                else f"effect {name!r} leaves a loss in only {bins} of the calibration "
-                f"{intervals}: its factor rests on them alone"
-            )
-            continue
-        del signatures[name]
-        not_tried[name] = (
-            f"leaves no loss in the calibration {intervals} (its mechanism, e.g. contact "
-            "loss, is absent there): nothing to fit its factor on"
-            if active == 0
-            else f"leaves a loss in only {bins} of the calibration {intervals}, too few to "
-            "fit its factor (its mechanism, e.g. contact loss, is nearly absent there)"
-        )
+    signatures, unfit_notes, unfit = _without_unfittable(signatures, chosen, n_intervals)
+    notes.extend(unfit_notes)
+    not_tried.update(unfit)
 
     # with one bin a block these are the bins' floors (PairNoise.block_mean_mm)
     floor_pairs, floor_total = noise.block_pair_mm(block), noise.block_total_mm(block)
@@ -493,78 +388,30 @@ def compare_survey(
 
     # the forecast is the fitted baseline's, so that it runs the baseline's traffic
     # (a line run both ways wears its pattern in place)
-    alignment_check: dict[int, float] = {}
-    misplaced: dict[int, float] = {}
-    noise_checked = None
-    if given:
-        # The check looks for an alignment that followed a moving pattern; a campaign
-        # placed where the user says is on the wire, and would show the pattern's own
-        # movement as an offset.
-        notes.append(
-            f"campaign offsets given for {', '.join(map(str, given))}: the alignment check "
-            "against the base model's forecast is not run; the noise floor takes each "
-            f"given offset as uncertain by {given_sigma_m:g} m"
-        )
-    else:
-        alignment_check = forecast_alignment_check(series, measured, ladder[0].result.predicted_mm)
-        noise_checked = yearly_loss_noise_floor(series, relative_shift_m=alignment_check)
-        misplaced = misplaced_campaigns(alignment_check, series)
-        for year, gap in misplaced.items():
-            notes.append(
-                f"campaign {year}: the base model's forecast of it lines up {gap:+.2f} m from "
-                "where the alignment put it; the wear pattern may have moved along the wire "
-                "(heavy wear grows downstream) and the alignment followed it, an error the "
-                f"noise floor does not include ({OFFSET_REMEDY})"
-            )
-        notes.extend(checked_floor_notes(noise, noise_checked))
+    alignment_check, misplaced, noise_checked, check_notes = check_alignment(
+        series, measured, ladder[0].result.predicted_mm, noise, given_sigma_m
+    )
+    notes.extend(check_notes)
     residual = measured[-1] - ladder[-1].result.predicted_mm[-1]
     classes = survey_location_classes(position, case.catenary, case.survey_offset_m)
     last = by_settings[-1]
     simulated = simulated_bin_means([last[s] for s, _ in base_runs], [w for _, w in base_runs])
-    failures = residual_segments(position, residual, noise.pairs[-1], classes, simulated)
-    by_class = residual_by_class(residual, classes)
-    structure = structure_positions(case.catenary, case.survey_offset_m)
-    try:
-        spectrum = residual_spectrum(
-            residual,
-            dx,
-            span_m=structure.span_m,
-            dropper_spacing_m=(
-                None if math.isnan(structure.dropper_spacing_m) else structure.dropper_spacing_m
-            ),
-        )
-    except InputError as exc:
-        spectrum = None
-        notes.append(f"no residual spectrum: {exc}")
-    try:
-        periodicity = span_periodicity(
-            residual, position, structure.span_m, float(structure.support_m[0]), dx
-        )
-    except InputError as exc:
-        periodicity = None
-        notes.append(f"the residual is not folded on the span: {exc}")
-    quantities = standard_quantities(
+    examined = examine_residual(
         position,
-        simulated["mean_force_n"],
-        simulated["contact_loss_fraction"],
-        distance_to_nearest_m(position, structure.support_m),
+        residual,
+        noise.pairs[-1],
+        classes,
+        simulated,
+        case.catenary,
+        case.survey_offset_m,
+        dx,
     )
-    correlations = residual_correlations(residual, quantities)
+    notes.extend(examined.notes)
 
     nominal_run = base_runs[len(base_runs) // 2][0]
-    overlap = []
-    for k in range(n_intervals):
-        run = by_settings[k][nominal_run]
-        x_force = run.force_position_m - offset_m
-        keep = (x_force >= position[0] - dx / 2) & (x_force <= position[-1] + dx / 2)
-        overlap.append(
-            overlap_scores(
-                x_force[keep],
-                run.contact_force_n[keep],
-                position,
-                nominal - series.min_thickness_mm[k + 1],
-            )
-        )
+    overlap = interval_overlap_scores(
+        series, [by_settings[k][nominal_run] for k in range(n_intervals)], offset_m, nominal
+    )
 
     return Comparison(
         position_m=position,
@@ -576,10 +423,10 @@ def compare_survey(
         candidates=ranked,
         not_tried=not_tried,
         residual_mm=residual,
-        failures=failures,
-        by_class=by_class,
-        spectrum=spectrum,
-        correlations=correlations,
+        failures=examined.failures,
+        by_class=examined.by_class,
+        spectrum=examined.spectrum,
+        correlations=examined.correlations,
         overlap=overlap,
         location_class=classes,
         simulated=simulated,
@@ -590,11 +437,78 @@ def compare_survey(
         misplaced_m=misplaced,
         doubtful_years=tuple(doubtful_years(series)),
         noise_with_alignment_check=noise_checked,
-        periodicity=periodicity,
+        periodicity=examined.periodicity,
         score_block_bins=block,
         floor_pair_mm=np.asarray(floor_pairs, dtype=float),
         floor_total_mm=floor_total,
     )
+
+
+def _signatures(
+    tried: Mapping[str, tuple],
+    base_intervals: Sequence[IntervalConditions],
+    conditions: Callable[[int, list], IntervalConditions],
+    wear_terms: Sequence,
+    shape: tuple[int, ...],
+) -> dict[str, np.ndarray]:
+    """Each tried effect's predicted loss [mm], shape (intervals, bins): a wear term's
+    off the base runs, a dynamic effect's as the change of the base model's wear terms
+    on its own runs (``conditions(k, runs)``); searched effects come later."""
+    signatures = {}
+    for name, (effect, runs) in tried.items():
+        if runs == ():
+            continue  # searched: below
+        if runs is None:
+            columns = [np.asarray(effect.loss_mm(iv), dtype=float) for iv in base_intervals]
+        else:
+            columns = [
+                dynamic_signature_mm(base_intervals[k], conditions(k, runs), wear_terms)
+                for k in range(len(base_intervals))
+            ]
+        for column in columns:
+            if column.shape != shape:
+                raise InputError(
+                    f"effect {name!r} returned a loss of shape {column.shape}, expected {shape}"
+                )
+        signatures[name] = np.stack(columns)
+    return signatures
+
+
+def _without_unfittable(
+    signatures: Mapping[str, np.ndarray], chosen: Sequence[str], n_intervals: int
+) -> tuple[dict[str, np.ndarray], list[str], dict[str, str]]:
+    """The signatures with a loss in enough bins of the calibration intervals to fit
+    a factor on (:data:`MIN_TRAINING_BINS`), notes on the chosen effects that have too
+    few (kept: the user asked for them), and why the candidates dropped are not tried."""
+    training = slice(0, max(1, n_intervals - 1))
+    intervals = "interval" if n_intervals <= 2 else "intervals"
+    notes: list[str] = []
+    not_tried: dict[str, str] = {}
+    kept = dict(signatures)
+    for name in list(kept):
+        active = int(np.sum(np.abs(np.nan_to_num(kept[name][training])) > 0))
+        if active >= MIN_TRAINING_BINS:
+            continue
+        bins = f"{active} bin" if active == 1 else f"{active} bins"
+        if name in chosen:
+            notes.append(
+                f"effect {name!r} leaves no loss in the calibration {intervals} (its "
+                "mechanism, e.g. contact loss, is absent there): its factor cannot be "
+                "fitted and it adds nothing"
+                if active == 0
+                else f"effect {name!r} leaves a loss in only {bins} of the calibration "
+                f"{intervals}: its factor rests on them alone"
+            )
+            continue
+        del kept[name]
+        not_tried[name] = (
+            f"leaves no loss in the calibration {intervals} (its mechanism, e.g. contact "
+            "loss, is absent there): nothing to fit its factor on"
+            if active == 0
+            else f"leaves a loss in only {bins} of the calibration {intervals}, too few to "
+            "fit its factor (its mechanism, e.g. contact loss, is nearly absent there)"
+        )
+    return kept, notes, not_tried
 
 
 def score_block_bins(score_block_m: float | None, sampling_interval_m: float) -> int:
