@@ -126,7 +126,8 @@ class AlignedSeries:
         :data:`AMBIGUITY_MARGIN`) at an offset more than :data:`AMBIGUITY_EXCLUSION_M`
         from the one used, inside the search: that offset [m] and its correlation (a
         short stretch whose wear repeats every dropper spacing, say). The one used is
-        the better match; it is reported as uncertain, not moved.
+        the search's choice, whose overlap weighting favours the smaller offset, even
+        where the other refines a little higher; it is reported as uncertain, not moved.
     flat_years : tuple of int
         Campaigns with no texture to correlate on the grid (a new wire measured to the
         coach's resolution, say): no offset could be estimated against or for them.

@@ -105,7 +105,7 @@ def alignment_notes(series: AlignedSeries) -> list[str]:
             continue
         notes.append(
             f"alignment of {year}: ambiguous: its texture matches the "
-            f"{series.reference_year} campaign's almost as well at {other_m:+.2f} m "
+            f"{series.reference_year} campaign's about as well at {other_m:+.2f} m "
             f"(correlation {other_corr:.2f}) as at the {series.shift_m[year]:+.2f} m used "
             f"({series.correlation[year]:.2f}); on a short stretch, wear that repeats every "
             "dropper spacing matches itself a dropper spacing away. If the other offset is "
