@@ -4,7 +4,8 @@ Under heavy one-way wear the worn pattern moves downstream from year to year and
 correlation alignment follows it (:mod:`cwa.compare.noise_floor`). The base model's
 forecast of each campaign carries that movement as the model sees it; where a
 campaign lines up away from where the alignment put it, the comparison says so, and
-reports the noise floor with those offsets beside the survey's own.
+reports the noise floor with those offsets beside the survey's own
+(:func:`check_alignment` runs the check as the comparison does).
 """
 
 from __future__ import annotations

@@ -10,6 +10,7 @@ force does not explain — the seed blames arcing), and the occurrence rate of h
 (the seed: 1.4 %, 1.7 %, 2.1 % in years 1–3). L_N does not change when a constant is
 added to L, so the loss may be taken from the nominal thickness or from any reference:
 (max t − t)/(max t − min t) with t the minimum thickness of year k+1.
+:func:`interval_overlap_scores` scores every interval of a survey as the comparison does.
 
 The occurrence rate measures the tail of the force distribution, not its level: a
 normal force gives 0.135 %. Measured on ``dutch-1.5kv`` at 120 km/h (raw strip force

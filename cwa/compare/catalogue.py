@@ -5,8 +5,11 @@ compare --effect-file``) or through the API (:func:`effect_catalogue`). Either w
 checked against the interface before any simulation runs (:func:`check_effect`), so that
 a missing method, a wrong signature or an unknown input need fails in one line naming
 the file and the effect; what a dynamic effect's ``runs`` returns is checked where the
-comparison calls it (:func:`check_dynamic_runs`). The interface itself, and the built-in
-wear-term effects, are in :mod:`cwa.compare.effects`.
+comparison calls it (:func:`check_dynamic_runs`). A comparison's chosen effects are
+checked against the catalogue and its inputs (:func:`checked_effects`), and the effects
+it will try are gathered with the reasons for those it leaves out
+(:func:`effects_to_try`). The interface itself, and the built-in wear-term effects, are
+in :mod:`cwa.compare.effects`.
 """
 
 from __future__ import annotations

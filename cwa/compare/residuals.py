@@ -19,6 +19,9 @@ support and a residual that follows them are smooth along the line and repeat wi
 span, so the p-value is taken with an effective number of bins (Bartlett's variance of
 r between two autocorrelated series, :func:`effective_bins`), not with their count,
 which would make a weak correlation of two smooth quantities look certain.
+
+:func:`examine_residual` runs every examination of a comparison's held-out residual
+(the span fold of :mod:`cwa.compare.periodicity` among them).
 """
 
 from __future__ import annotations
