@@ -3,10 +3,10 @@
 :func:`cwa.analysis.alignment.align_series` places every campaign; where its texture
 matches the reference far better elsewhere (beyond the search, with its positions
 reversed), almost as well elsewhere inside it, hardly at all, or nowhere near a given
-offset, it records that on the
-:class:`~cwa.analysis.alignment.AlignedSeries` instead of moving the campaign. This
-module turns those records into one-line warnings (``alignment of YEAR: ...``) that
-say what to do, and names the campaigns whose losses are then doubtful.
+offset, it records that on the :class:`~cwa.analysis.alignment.AlignedSeries` instead
+of moving the campaign. This module turns those records into one-line warnings
+(``alignment of YEAR: ...``) that say what to do, and names the campaigns whose losses
+are then doubtful.
 """
 
 from __future__ import annotations
