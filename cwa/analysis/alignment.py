@@ -276,6 +276,14 @@ def estimate_shift(
         Normalised correlation at the peak (1 = identical texture).
     """
     lags, corr = _correlation_by_lag(reference_mm, other_mm, sampling_interval_m, max_shift_m)
+    return _peak_shift(lags, corr, sampling_interval_m)
+
+
+def _peak_shift(
+    lags: np.ndarray, corr: np.ndarray | None, sampling_interval_m: float
+) -> tuple[float, float]:
+    """The offset [m] and correlation of the peak of a correlation-by-lag curve, refined
+    below a bin by a parabola through it; (0, 0) where there is no texture."""
     if corr is None:
         return 0.0, 0.0
     k = int(np.argmax(corr))
@@ -312,13 +320,12 @@ def _correlation_by_lag(
 
 
 def _runner_up(
-    reference_mm: np.ndarray, other_mm: np.ndarray, sampling_interval_m: float, max_shift_m: float
+    lags: np.ndarray, corr: np.ndarray | None, sampling_interval_m: float
 ) -> tuple[float, float, float] | None:
-    """The best correlation of the search of :func:`estimate_shift`, and the best offset
-    farther than :data:`AMBIGUITY_EXCLUSION_M` from it [m, in the convention of
-    ``shift_m``] with its correlation; None where there is no texture or no such offset
-    inside the search."""
-    lags, corr = _correlation_by_lag(reference_mm, other_mm, sampling_interval_m, max_shift_m)
+    """The best correlation of a correlation-by-lag curve, and the best offset farther
+    than :data:`AMBIGUITY_EXCLUSION_M` from it [m, in the convention of ``shift_m``]
+    with its correlation; None where there is no texture or no such offset inside the
+    search."""
     if corr is None:
         return None
     lag_m = lags * sampling_interval_m
@@ -412,13 +419,15 @@ def align_series(
         if y == ref_year and v != 0.0:
             raise InputError(f"the reference year {y} has offset 0 m by definition, not {v} m")
 
-    def _refined_shift(prof, pos, y, search_m):
-        coarse, _ = estimate_shift(ref_profile, prof, dx, search_m)
+    def _refined_at(pos, y, coarse):
         # Refine once on the shifted grid: resampling at the coarse offset removes
         # most of the sub-bin smearing that biased the first estimate.
         prof2, _ = resample_to_grid(pos + coarse, profile(y), min_by_year[y], ref_grid, dx)
         extra, peak = estimate_shift(ref_profile, prof2, dx, 2.0 * dx)
         return coarse + extra, peak
+
+    def _refined_shift(prof, pos, y, search_m):
+        return _refined_at(pos, y, estimate_shift(ref_profile, prof, dx, search_m)[0])
 
     def _flat(prof):
         return not np.any(_detrended(prof, dx))
@@ -460,13 +469,12 @@ def align_series(
         prof, _ = resample_to_grid(pos, profile(y), min_by_year[y], ref_grid, dx)
         if _flat(prof):
             flat.append(y)
-        shift[y], corr[y] = _refined_shift(prof, pos, y, max_shift_m)
-        other = _runner_up(ref_profile, prof, dx, max_shift_m)
+        lags, curve = _correlation_by_lag(ref_profile, prof, dx, max_shift_m)
+        shift[y], corr[y] = _refined_at(pos, y, _peak_shift(lags, curve, dx)[0])
+        other = _runner_up(lags, curve, dx)
         if other is not None and other[2] >= other[0] - AMBIGUITY_MARGIN:
             # refined as the offset used is, so that the two correlations compare
-            rival, _ = resample_to_grid(pos + other[1], profile(y), min_by_year[y], ref_grid, dx)
-            extra, rival_corr = estimate_shift(ref_profile, rival, dx, 2.0 * dx)
-            rival_m = other[1] + extra
+            rival_m, rival_corr = _refined_at(pos, y, other[1])
             if (
                 abs(rival_m - shift[y]) > AMBIGUITY_EXCLUSION_M
                 and rival_corr >= corr[y] - AMBIGUITY_MARGIN
