@@ -24,6 +24,13 @@ from cwa.analysis.alignment_notes import alignment_notes
 from cwa.analysis.emerging import EmergingComponent, emerging_components
 from cwa.analysis.gaps import DEFAULT_MAX_GAP_M, bridge_gaps, fill_short_gaps
 from cwa.analysis.irregularities import Irregularity, find_irregularities
+from cwa.analysis.renewal import (
+    Renewal,
+    current_wire,
+    realigned_on_new_wire,
+    replaced_note,
+    series_renewals,
+)
 from cwa.analysis.spectrum import (
     DEFAULT_MAX_ORDER,
     ARSpectrum,
@@ -38,6 +45,10 @@ from cwa.analysis.wavelet import Scalogram, scalogram
 from cwa.wire import DEFAULT_WIRE_TYPE, replacement_threshold_mm, wire_type
 
 KINDS = ("avg", "min")
+#: Warnings that change what the losses and irregularities mean (a misplaced campaign,
+#: renewed wire, a campaign read thicker): said on the terminal and in the report's
+#: caution box, not only in the list of notes.
+CAUTION_PREFIXES = ("alignment of", "wire renewed", "thicker reading")
 #: Spectra need this many samples at least after bridging gaps.
 MIN_SPECTRAL_SAMPLES = 64
 
@@ -116,6 +127,7 @@ class SeriesFindings:
     irregularities: list[Irregularity]
     threshold_mm: float
     warnings: list[str] = field(default_factory=list)
+    renewals: list[Renewal] = field(default_factory=list)
 
     @property
     def section(self) -> str:
@@ -177,12 +189,17 @@ def _spectra(series: AlignedSeries, kind: str, settings: AnalysisSettings, notes
 
 def analyze_series(series: AlignedSeries, kinds: list[str], settings: AnalysisSettings):
     """Run every analysis on one aligned series; see :class:`SeriesFindings`."""
-    notes: list[str] = alignment_notes(series)
+    notes: list[str] = replaced_note(series) + alignment_notes(series)
     if series.years.size == 1:
         notes.append("single campaign: trends and loss rates need two or more campaigns")
     threshold = settings.resolved_threshold_mm()
+    renewals = series_renewals(series)
+    notes += [r.note() for r in renewals]
+    # Trends and irregularities concern the wire in place now; statistics, spectra
+    # and scalograms describe each campaign as measured.
+    wire = current_wire(series, renewals)
     yearly = yearly_statistics(series, kinds)
-    trends = {kind: trend(series, kind) for kind in kinds}
+    trends = {kind: trend(wire, kind) for kind in kinds}
     spectra, scalos = [], {}
     emerging = {}
     for kind in kinds:
@@ -196,9 +213,9 @@ def analyze_series(series: AlignedSeries, kinds: list[str], settings: AnalysisSe
     # back on the average where only that was measured.
     kind = "min" if "min" in kinds else "avg"
     irregularities = find_irregularities(
-        series.position_m,
-        series.years,
-        series.thickness(kind),
+        wire.position_m,
+        wire.years,
+        wire.thickness(kind),
         threshold_mm=threshold,
         planning_horizon_years=settings.planning_horizon_years,
     )
@@ -213,6 +230,7 @@ def analyze_series(series: AlignedSeries, kinds: list[str], settings: AnalysisSe
         irregularities=irregularities,
         threshold_mm=threshold,
         warnings=notes,
+        renewals=renewals,
     )
 
 
@@ -229,6 +247,7 @@ def _analyze_part(
             settings.max_shift_m,
             known_shift_m=settings.campaign_offsets_m,
         )
+        series = realigned_on_new_wire(part, series)
         findings = analyze_series(series, kinds, settings)
     if not keep_scalograms:
         # Only figures need the full scalogram arrays (tens of MB per series); the
@@ -352,8 +371,12 @@ def findings_to_dict(findings: list[SeriesFindings], settings: AnalysisSettings)
                         for y, (m, c) in a.ambiguous_match.items()
                     },
                     "flat_years": [int(y) for y in a.flat_years],
+                    # campaigns left out: they measured a wire since renewed as a whole
+                    "replaced_years": [int(y) for y in a.replaced_years],
                 },
                 "missing_bins": gaps,
+                # stretches reading thicker than the campaign before (new wire or offset)
+                "renewals": [r.to_dict() for r in f.renewals],
                 "yearly": [
                     {
                         k: (_num(v) if isinstance(v, float) else v)

@@ -131,6 +131,9 @@ class AlignedSeries:
     flat_years : tuple of int
         Campaigns with no texture to correlate on the grid (a new wire measured to the
         coach's resolution, say): no offset could be estimated against or for them.
+    replaced_years : tuple of int
+        Campaigns of the survey left out of the series because they measured a wire
+        since renewed over the whole section (:mod:`cwa.analysis.renewal`).
     max_shift_m : float
         Largest offset searched [m].
     """
@@ -155,6 +158,7 @@ class AlignedSeries:
     given_distance: dict = field(default_factory=dict)
     ambiguous_match: dict = field(default_factory=dict)
     max_shift_m: float = DEFAULT_MAX_SHIFT_M
+    replaced_years: tuple[int, ...] = ()
 
     def thickness(self, kind: str) -> np.ndarray:
         """The (n_years, n_bins) array of ``kind`` ``"avg"`` or ``"min"`` [mm]."""

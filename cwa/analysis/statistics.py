@@ -100,12 +100,18 @@ def box_statistics(
 
 @dataclass(frozen=True)
 class Trend:
-    """Wear trends of one kind of thickness; rates in [mm/year], positive = lost."""
+    """Wear trends of one kind of thickness; rates in [mm/year], positive = lost.
+
+    ``mean_mm`` and ``lowest_mm`` are the values fitted, one per campaign [mm] (NaN
+    where a campaign has none): the mean over the common bins and the lowest value.
+    """
 
     kind: str
     mean_loss: RateFit
     lowest_value_loss: RateFit
     n_common_bins: int
+    mean_mm: tuple[float, ...] = ()
+    lowest_mm: tuple[float, ...] = ()
 
     def to_dict(self) -> dict:
         def ci(fit: RateFit):
@@ -178,4 +184,6 @@ def trend(series: AlignedSeries, kind: str) -> Trend:
         # A lowest value is one rounded reading: its error is at least the rounding's.
         lowest_value_loss=loss_rate(series.epoch_years, lows, noise_floor_mm=ROUNDING_NOISE_MM),
         n_common_bins=int(common.sum()),
+        mean_mm=tuple(float(m) for m in means),
+        lowest_mm=tuple(float(v) for v in lows),
     )

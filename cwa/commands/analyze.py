@@ -218,11 +218,14 @@ class _Tqdm:
         self._bar.close()
 
 
-def print_alignment_warnings(findings) -> None:
-    """The alignment warnings of every series, on stderr, one line each."""
+def print_cautions(findings) -> None:
+    """The warnings of every series that change what its losses mean (alignment,
+    renewed wire, a campaign read thicker), on stderr, one line each."""
+    from cwa.analyze import CAUTION_PREFIXES
+
     for f in findings:
         for w in f.warnings:
-            if w.startswith("alignment of"):
+            if w.startswith(CAUTION_PREFIXES):
                 print(f"  warning: {_where(f)}{w}", file=sys.stderr, flush=True)
 
 
@@ -246,8 +249,9 @@ def _summary(findings, out_dir: Path, seconds: float) -> None:
         f"cwa analyze: {len(findings)} series, campaigns {', '.join(map(str, years))}; "
         f"{n_irr} irregularit{'y' if n_irr == 1 else 'ies'}, {len(urgent)} need action"
     )
-    # A misplaced campaign makes the losses and irregularities below wrong: say so first.
-    print_alignment_warnings(findings)
+    # A misplaced campaign or renewed wire changes the losses and irregularities
+    # below: say so first.
+    print_cautions(findings)
     for f in findings[:5]:
         t = f.trends.get("avg") or next(iter(f.trends.values()))
         rate = t.mean_loss.rate_mm_per_year

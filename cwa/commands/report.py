@@ -204,7 +204,7 @@ def _comparison(findings, request: dict | None, store=None, quiet: bool = False,
 
 def run(args) -> int:
     from cwa.analyze import analyze_survey
-    from cwa.commands.analyze import analysis_settings_from_args, print_alignment_warnings
+    from cwa.commands.analyze import analysis_settings_from_args, print_cautions
     from cwa.outputs import check_writable, output_folder, sha256_of
     from cwa.report.content import build_report
     from cwa.report.document import ReportInput
@@ -282,7 +282,7 @@ def run(args) -> int:
             )
         )
         # as cwa analyze says them: a misplaced campaign makes the report's losses wrong
-        print_alignment_warnings(findings)
+        print_cautions(findings)
         print(
             f"  {out_dir}/report.html ({html_mb:.1f} MB), report.pdf ({n_pages} pages, "
             f"{pdf_mb:.1f} MB) in {time.perf_counter() - t0:.1f} s"

@@ -15,7 +15,7 @@ import matplotlib
 from cwa.analysis.irregularities import Irregularity, urgency_key
 from cwa.analysis.spectrum import DEFAULT_LABEL_REL_TOL, STRUCTURE_WORDS
 from cwa.analysis.wavelet import SIGNIFICANCE_LEVEL
-from cwa.analyze import AnalysisSettings, SeriesFindings
+from cwa.analyze import CAUTION_PREFIXES, AnalysisSettings, SeriesFindings
 from cwa.report import figures as fig_mod
 from cwa.report import report_figures as rfig
 from cwa.report.appendix import appendix_section
@@ -172,10 +172,11 @@ def _action_section(findings, ranked, horizon_years: float) -> Section:
             "the planning horizon."
         )
     )
-    # A campaign placed at a wrong offset puts ghost irregularities in the table below.
+    # A campaign placed at a wrong offset puts ghost irregularities in the table below;
+    # renewed wire takes irregularities out of it.
     for f in series_order(findings):
         for note in f.warnings:
-            if note.startswith("alignment of"):
+            if note.startswith(CAUTION_PREFIXES):
                 where = f" ({series_name(f)})" if len(findings) > 1 else ""
                 sec.blocks.append(Paragraph(f"Caution{where}: {note}."))
     rows, data = [], []

@@ -37,8 +37,8 @@ def profile_comparison(f: SeriesFindings) -> plt.Figure:
     """Thickness along the wire: the latest campaign (black) over the earlier ones.
 
     One panel per kind; the replacement threshold dashed, the irregularities that need
-    action shaded (red: replace now, orange: plan). Long sections are drawn as the
-    envelope (lowest value per drawing bin) so the figure stays light.
+    action shaded (red: replace now, orange: plan), renewed wire in green. Long sections
+    are drawn as the envelope (lowest value per drawing bin) so the figure stays light.
     """
     a = f.aligned
     colours = _year_colours(a.years.size)
@@ -63,10 +63,20 @@ def profile_comparison(f: SeriesFindings) -> plt.Figure:
                     alpha=0.3,
                     lw=0,
                 )
+        for r in f.renewals:
+            if not r.same_texture:
+                ax.axvspan(
+                    r.start_m - 0.25,
+                    r.end_m + 0.25,
+                    color="#27ae60",
+                    alpha=0.12,
+                    lw=0,
+                    label=f"renewed by {r.year_after}" if ax is axes[0, 0] else None,
+                )
         ax.set_ylabel(f"{KIND_LABEL[kind]} [mm]", fontsize=8)
         ax.tick_params(labelsize=7)
         ax.grid(alpha=0.3, lw=0.5)
-    axes[0, 0].legend(fontsize=7, ncol=min(a.years.size + 1, 6), loc="lower right")
+    axes[0, 0].legend(fontsize=7, ncol=min(a.years.size + 2, 6), loc="lower right")
     axes[-1, 0].set_xlabel("position [m]", fontsize=8)
     fig.suptitle(
         series_title(f, f"thickness {int(a.years[-1])} (black) against the earlier campaigns"),
@@ -79,20 +89,23 @@ def profile_comparison(f: SeriesFindings) -> plt.Figure:
 def wear_trends(f: SeriesFindings, planning_horizon_years: float) -> plt.Figure:
     """Yearly mean and lowest thickness with the fitted loss rates and the threshold.
 
-    Points: the campaigns' statistics on their own bins. Lines: the fitted trends
-    (mean over the bins measured in every campaign; lowest value over all bins),
-    extended ``planning_horizon_years`` beyond the latest campaign.
+    Points: the values fitted, per campaign (the mean over the bins measured in every
+    campaign; the lowest value over all bins; renewed wire's predecessor left out).
+    Lines: the fitted trends, extended ``planning_horizon_years`` beyond the latest
+    campaign.
     """
     fig, axes = plt.subplots(1, 2, figsize=(A4_WIDTH_IN, 2.9), squeeze=False)
     years = f.aligned.epoch_years
     future = np.array([years[0], years[-1] + planning_horizon_years])
-    panels = (("mean_mm", "mean_loss", "mean thickness"), ("min_mm", "lowest_value_loss", "lowest"))
+    panels = (
+        ("mean_mm", "mean_loss", "mean thickness"),
+        ("lowest_mm", "lowest_value_loss", "lowest"),
+    )
     for ax, (stat, fit_name, what) in zip(axes[0], panels, strict=True):
         for k, kind in enumerate(f.kinds):
-            stats = [s for s in f.yearly if s.kind == kind]
             ax.plot(
-                [s.year for s in stats],
-                [getattr(s, stat) for s in stats],
+                years,
+                getattr(f.trends[kind], stat),
                 "o",
                 ms=4,
                 color=f"C{k}",
