@@ -270,15 +270,12 @@ def _in_place(x, thickness) -> AlignedSeries:
     )
 
 
-def test_a_survey_worn_by_the_model_itself_is_recovered_exactly(tmp_path):
-    # Truth: each year the wire loses c × the mechanical loss simulated on that year's
-    # wire. No rounding and no noise, so the held-out fit must find c and leave no error;
-    # this checks the whole chain (wear offsets, passes per interval, interval order).
-    case = tiny_case(tmp_path, current_a=None)
+def _worn_by_the_model(case, c_true: float) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Three campaigns of a wire that each year loses c_true × the mechanical loss
+    simulated on that year's wire, without rounding or noise."""
     catalogue = builtin_effects()
     x = 0.5 * np.arange(39)
     thickness = [11.5 - 0.3 * np.exp(-(((x - 8.0) / 1.5) ** 2))]
-    c_true = 0.37
     wire = wire_type(case.catenary.wire_type)
     runs = [(case.run_settings, 1.0)]
     for _ in range(2):
@@ -286,6 +283,16 @@ def test_a_survey_worn_by_the_model_itself_is_recovered_exactly(tmp_path):
         outcomes = simulate_wires(case, x, [(x, loss)], [case.run_settings])[0]
         interval = interval_conditions(x, case.passes_per_year, loss, wire, outcomes, runs)
         thickness.append(thickness[-1] - c_true * catalogue["mechanical"].loss_mm(interval))
+    return x, thickness
+
+
+def test_a_survey_worn_by_the_model_itself_is_recovered_exactly(tmp_path):
+    # Truth: each year the wire loses c × the mechanical loss simulated on that year's
+    # wire. No rounding and no noise, so the held-out fit must find c and leave no error;
+    # this checks the whole chain (wear offsets, passes per interval, interval order).
+    case = tiny_case(tmp_path, current_a=None)
+    c_true = 0.37
+    x, thickness = _worn_by_the_model(case, c_true)
     # the campaigns are in place by construction: no alignment, whose correlation would
     # take the wear's change of the profile's shape for small offsets
     series = _in_place(x, thickness)
@@ -313,6 +320,25 @@ def test_a_survey_worn_by_the_model_itself_is_recovered_exactly(tmp_path):
     assert result.doubtful_years == (2022,)
     assert summary_lines(result)[0].startswith("caution: the alignment of campaign 2022")
     assert diagnosis_dict(result)["doubtful_campaigns"] == [2022]
+
+
+def test_wire_renewed_before_the_last_campaign_is_not_scored_as_a_negative_loss(tmp_path):
+    # The model's own wear, with 13–18.5 m replaced by new wire (12.0 mm) before the last
+    # campaign. Read as loss, the renewal leaves 0.51 mm RMS in the held-out pair
+    # (measured with the renewal check switched off). Left out, the fit is as exact as
+    # without it but for the earlier campaigns' readings there, which the simulation
+    # then bridges like dropouts, so that the force beside the stretch (the bin at
+    # 19 m) differs from the truth's: 4.2e-3 mm RMS measured, so 0.01 mm, 50 times
+    # below what the renewal would leave, and c within 0.1 %.
+    case = tiny_case(tmp_path, current_a=None)
+    x, thickness = _worn_by_the_model(case, 0.37)
+    thickness[-1] = np.where((x >= 13.0) & (x <= 18.5), 12.0, thickness[-1])
+    result = compare_survey(_in_place(x, thickness), case, ["mechanical"], candidates=())
+    (note,) = [w for w in result.warnings if w.startswith("wire renewed: ")]
+    assert "13.0–18.5 m" in note and "in 2022 than in 2021" in note
+    fit = result.final.result
+    assert fit.coefficients[0] == pytest.approx(0.37, rel=1e-3)
+    assert fit.scores.rmse_mm < 0.01
 
 
 def test_scores_on_blocks_are_those_of_block_means_and_the_residual_stays_per_bin(tmp_path):

@@ -224,3 +224,15 @@ def test_a_section_renewed_as_a_whole_is_analysed_from_the_renewal_on(tmp_path, 
     means = read_survey(path).groupby("year")["avg_thickness_mm"].mean()
     rate = section["trend"]["avg"]["mean_loss_rate_mm_per_year"]
     assert rate == pytest.approx(means[2023] - means[2024], abs=0.005)
+
+
+def test_compare_names_the_renewal_that_leaves_it_one_campaign(tmp_path, capsys):
+    path = renewed_as_a_whole_file(tmp_path, years_new=(2024,))
+    code = main(
+        ["compare", str(path), "--preset", "dutch-1.5kv", "--speed-kmh", "120"]
+        + ["--passes-per-day", "100", "--out", str(tmp_path / "cmp")]
+    )
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "renewed over the whole section before 2024 (2021, 2022, 2023" in err
+    assert "Traceback" not in err and not (tmp_path / "cmp").exists()

@@ -156,6 +156,7 @@ def parse_effects(text: str) -> tuple[list[str], list[str]]:
 
 def _series(args):
     from cwa.analysis.alignment import align_survey
+    from cwa.analysis.renewal import realigned_on_new_wire
     from cwa.survey import read_surveys
 
     survey = read_surveys(args.survey)
@@ -188,6 +189,15 @@ def _series(args):
             f"{survey_label(args.survey)} holds several series ({names}); give --section and --wire"
         )
     series = chosen[0]
+    part = survey[(survey["section"] == series.section) & (survey["wire"] == series.wire)]
+    series = realigned_on_new_wire(part, series)
+    if series.years.size < 2 and series.replaced_years:
+        old = ", ".join(str(y) for y in series.replaced_years)
+        raise InputError(
+            f"{survey_label(args.survey)}: the wire was renewed over the whole section before "
+            f"{int(series.years[0])} ({old} measured the wire replaced), which leaves one "
+            "campaign; a comparison needs at least two on the same wire"
+        )
     if series.years.size < 2:
         held = ", ".join(str(int(y)) for y in series.years)
         raise InputError(

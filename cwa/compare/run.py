@@ -43,6 +43,7 @@ import numpy as np
 
 from cwa.analysis.alignment import AlignedSeries
 from cwa.analysis.alignment_notes import alignment_notes, doubtful_years
+from cwa.analysis.renewal import current_wire, replaced_note, series_renewals
 from cwa.compare.alignment_check import (
     check_alignment,
 )
@@ -267,7 +268,12 @@ def compare_survey(
         raise InputError(f"a comparison needs at least two campaigns, got {series.years.size}")
 
     # A campaign placed at a wrong offset makes every loss it enters wrong.
-    notes: list[str] = alignment_notes(series)
+    notes: list[str] = replaced_note(series) + alignment_notes(series)
+    # Renewed wire reads as a negative loss; the replaced wire's campaigns are left
+    # out there, as dropouts are (cwa.analysis.renewal).
+    renewals = series_renewals(series)
+    notes += [r.note() for r in renewals]
+    series = current_wire(series, renewals)
     tried, not_tried = effects_to_try(catalogue, chosen, candidates, case)
 
     position = np.asarray(series.position_m, dtype=float)
