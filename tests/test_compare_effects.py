@@ -90,8 +90,14 @@ def test_select_effects_names_the_known_ones_when_one_is_unknown():
         "mechanical",
         "arcing",
     ]
-    with pytest.raises(InputError, match="unknown effect 'sparks'; known effects: arcing"):
+    with pytest.raises(InputError, match="unknown effect 'sparks'; known effects: arcing") as e:
         select_effects(["sparks"], catalogue)
+    assert "did you mean" not in str(e.value)
+    # a typing slip gets the name it was meant to be
+    with pytest.raises(InputError, match="unknown effect 'arcng'.*did you mean 'arcing'\\?$"):
+        select_effects(["mechanical", "arcng"], catalogue)
+    with pytest.raises(InputError, match="did you mean 'current_lubrication'"):
+        select_effects(["current-lubrication"], catalogue)
     with pytest.raises(InputError, match="twice"):
         select_effects(["joule", "joule"], catalogue)
 

@@ -14,6 +14,7 @@ in :mod:`cwa.compare.effects`.
 
 from __future__ import annotations
 
+import difflib
 import importlib.util
 import inspect
 import math
@@ -252,6 +253,15 @@ def effect_catalogue(extra: Sequence[Effect] = ()) -> dict[str, Effect]:
     return catalogue
 
 
+def unknown_effect(name: str, catalogue: Mapping[str, object]) -> InputError:
+    """The error for an effect name the catalogue lacks: the known names, and the
+    nearest one where the name looks like a typing slip."""
+    known = sorted(catalogue)
+    close = difflib.get_close_matches(name, known, n=1, cutoff=0.75)
+    hint = f"; did you mean {close[0]!r}?" if close else ""
+    return InputError(f"unknown effect {name!r}; known effects: {', '.join(known)}{hint}")
+
+
 def select_effects(names: Iterable[str], catalogue: Mapping[str, Effect]) -> tuple[Effect, ...]:
     """The effects called ``names``, in that order.
 
@@ -264,9 +274,7 @@ def select_effects(names: Iterable[str], catalogue: Mapping[str, Effect]) -> tup
     for raw in names:
         name = raw.strip()
         if name not in catalogue:
-            raise InputError(
-                f"unknown effect {name!r}; known effects: {', '.join(sorted(catalogue))}"
-            )
+            raise unknown_effect(name, catalogue)
         if any(e.name == name for e in chosen):
             raise InputError(f"effect {name!r} is listed twice")
         chosen.append(catalogue[name])
@@ -291,9 +299,7 @@ def checked_effects(
     chosen = list(baseline) + list(additions)
     for name in chosen + list(candidates or ()):
         if name not in catalogue:
-            raise InputError(
-                f"unknown effect {name!r}; known effects: {', '.join(sorted(catalogue))}"
-            )
+            raise unknown_effect(name, catalogue)
     if len(set(chosen)) != len(chosen):
         raise InputError(f"an effect is listed twice in {chosen}")
     check_needs([catalogue[n] for n in chosen], case.available)
