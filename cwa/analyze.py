@@ -370,6 +370,10 @@ def findings_to_dict(findings: list[SeriesFindings], settings: AnalysisSettings)
                         str(y): {"shift_m": _num(m, 4), "correlation": _num(c, 4)}
                         for y, (m, c) in a.ambiguous_match.items()
                     },
+                    # estimated offsets at the end of a search the stretch's length caps
+                    "edge_match": {
+                        str(y): {"search_m": _num(m, 4)} for y, m in a.edge_match.items()
+                    },
                     "flat_years": [int(y) for y in a.flat_years],
                     # campaigns left out: they measured a wire since renewed as a whole
                     "replaced_years": [int(y) for y in a.replaced_years],

@@ -121,6 +121,34 @@ def test_an_offset_a_dropper_spacing_from_an_equal_match_is_named_ambiguous(seed
     assert doubtful_years(series) == []
 
 
+def _cut(seed: int, shift_m: float) -> pd.DataFrame:
+    """20 m (100–120 m) of two example campaigns, the second reported ``shift_m`` short."""
+    df, _ = make_example_survey(seed=seed, shifts_m=(0.0, shift_m, -1.3, 1.7))
+    return _tidy(df[df["position_m"].between(100.0, 119.9) & (df["year"] <= 2022)])
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_an_offset_well_inside_the_search_of_a_short_stretch_is_not_named_at_its_edge(seed):
+    series = align_survey(_cut(seed, 1.0))[0]
+    assert series.shift_m[2022] == pytest.approx(1.0, abs=0.25)
+    assert series.edge_match == {} and alignment_notes(series) == []
+
+
+@pytest.mark.parametrize("seed", [0, 1, 3])
+def test_a_best_match_at_the_end_of_a_search_a_short_stretch_caps_is_named(seed):
+    # On 20 m the search reaches a quarter of the stretch, ±5 m, short of the 10 m asked
+    # for: a campaign 4.6 m off peaks within a metre of its end, where a better match
+    # beyond could not be seen. (On seed 2 the best match inside is -1.0 m, wrong, with
+    # nothing to name it by: the limit of 20 m stretches the README states.)
+    series = align_survey(_cut(seed, 4.6))[0]
+    assert series.shift_m[2022] == pytest.approx(4.6, abs=0.25)
+    assert series.edge_match == {2022: 5.0}
+    (note,) = alignment_notes(series)
+    assert note.startswith("alignment of 2022: at the edge of the search")
+    assert "±5 m" in note and "--campaign-offset" in note
+    assert doubtful_years(series) == []
+
+
 def test_a_campaign_unrelated_to_the_reference_is_doubtful():
     # 2023 replaced by rounded noise about the same mean: nothing in it matches.
     df, _ = make_example_survey(seed=1)

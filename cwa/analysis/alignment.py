@@ -66,6 +66,14 @@ GIVEN_DISTANCE_M_PER_MM = 0.5
 #: itself is too short (a quarter of the stretch): most misses sit at its edge.
 AMBIGUITY_MARGIN = 0.1
 AMBIGUITY_EXCLUSION_M = 1.5
+#: On a stretch short enough that a quarter of it caps the search below ``max_shift_m``,
+#: a best match within EDGE_M of the search's end may be the edge of a better one beyond
+#: it, which the stretch is too short to see. Measured on stretches cut as above
+#: (2026-12-25, another draw: 180 offsets per length): of the offsets off by more than
+#: 1 m this names 16 of 21 on 20 m (search ±5 m; with the ambiguity 18) and 4 of 19 on
+#: 30 m (±7.5 m; with the ambiguity 11), and none of the right ones. From 42 m on the
+#: search reaches the ±10 m asked for and is not capped.
+EDGE_M = 1.0
 #: Running-median window [m] removed before correlating: keeps the local texture,
 #: drops the slow wear trend that differs from year to year.
 DETREND_WINDOW_M = 15.0
@@ -128,6 +136,10 @@ class AlignedSeries:
         short stretch whose wear repeats every dropper spacing, say). The one used is
         the search's choice, whose overlap weighting favours the smaller offset, even
         where the other refines a little higher; it is reported as uncertain, not moved.
+    edge_match : dict of int to float
+        Estimated campaigns whose best match lies within :data:`EDGE_M` of the end of a
+        search that the stretch's length caps (a quarter of it) below ``max_shift_m``:
+        the search's reach [m]. Their offset may be wrong; it is reported, not moved.
     flat_years : tuple of int
         Campaigns with no texture to correlate on the grid (a new wire measured to the
         coach's resolution, say): no offset could be estimated against or for them.
@@ -157,6 +169,7 @@ class AlignedSeries:
     given_mismatch: dict = field(default_factory=dict)
     given_distance: dict = field(default_factory=dict)
     ambiguous_match: dict = field(default_factory=dict)
+    edge_match: dict = field(default_factory=dict)
     max_shift_m: float = DEFAULT_MAX_SHIFT_M
     replaced_years: tuple[int, ...] = ()
 
@@ -444,6 +457,7 @@ def align_series(
     mismatch: dict[int, tuple[float, float]] = {}
     given_estimate: dict[int, tuple[float, float]] = {}
     ambiguous: dict[int, tuple[float, float]] = {}
+    edge: dict[int, float] = {}
     for y in years:
         y = int(y)
         if y == ref_year:
@@ -475,6 +489,11 @@ def align_series(
             flat.append(y)
         lags, curve = _correlation_by_lag(ref_profile, prof, dx, max_shift_m)
         shift[y], corr[y] = _refined_at(pos, y, _peak_shift(lags, curve, dx)[0])
+        if curve is not None and lags[-1] < np.ceil(max_shift_m / dx):
+            # a search capped by the stretch: a peak at its end may not be the peak
+            reach = int(lags[-1]) - abs(int(lags[int(np.argmax(curve))]))
+            if reach * dx <= EDGE_M:
+                edge[y] = float(lags[-1] * dx)
         other = _runner_up(lags, curve, dx)
         if other is not None and other[2] >= other[0] - AMBIGUITY_MARGIN:
             # refined as the offset used is, so that the two correlations compare
@@ -544,6 +563,7 @@ def align_series(
         given_mismatch={y: (float(a), float(c)) for y, (a, c) in mismatch.items()},
         given_distance={y: tuple(float(v) for v in d) for y, d in distance.items()},
         ambiguous_match={y: (float(a), float(c)) for y, (a, c) in ambiguous.items()},
+        edge_match=edge,
         max_shift_m=float(max_shift_m),
         reported={
             int(y): (

@@ -2,18 +2,18 @@
 
 :func:`cwa.analysis.alignment.align_series` places every campaign; where its texture
 matches the reference far better elsewhere (beyond the search, with its positions
-reversed), almost as well elsewhere inside it, hardly at all, or nowhere near a given
-offset, it records that on the :class:`~cwa.analysis.alignment.AlignedSeries` instead
-of moving the campaign. This module turns those records into one-line warnings
-(``alignment of YEAR: ...``) that say what to do, and names the campaigns whose losses
-are then doubtful.
+reversed), almost as well elsewhere inside it, best at the end of a search a short
+stretch caps, hardly at all, or nowhere near a given offset, it records that on the
+:class:`~cwa.analysis.alignment.AlignedSeries` instead of moving the campaign. This
+module turns those records into one-line warnings (``alignment of YEAR: ...``) that say
+what to do, and names the campaigns whose losses are then doubtful.
 """
 
 from __future__ import annotations
 
 import math
 
-from cwa.analysis.alignment import AlignedSeries
+from cwa.analysis.alignment import EDGE_M, AlignedSeries
 
 #: Below this correlation at the offset used, a campaign's offset is reported as
 #: doubtful: campaigns of one wire correlate 0.72–0.98 on the trial surveys and
@@ -111,6 +111,16 @@ def alignment_notes(series: AlignedSeries) -> list[str]:
             "dropper spacing matches itself a dropper spacing away. If the other offset is "
             "right, the campaign's losses and irregularities are wrong: give "
             "--campaign-offset if it is known"
+        )
+        named.add(year)
+    for year, reach_m in sorted(series.edge_match.items()):
+        if year in named or year in doubtful:
+            continue
+        notes.append(
+            f"alignment of {year}: at the edge of the search: its best match, "
+            f"{series.shift_m[year]:+.2f} m, lies within {EDGE_M:g} m of the ±{reach_m:g} m "
+            "searched, a quarter of this short stretch; a better match may lie beyond, so "
+            "the offset may be wrong: give --campaign-offset if it is known"
         )
         named.add(year)
     for year in doubtful:
