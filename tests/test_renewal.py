@@ -58,6 +58,20 @@ def test_a_renewed_stretch_is_found_where_and_when_it_was_renewed():
     assert "wire renewed: 100.0–130.0 m" in r.note()
 
 
+def test_new_wire_over_most_of_the_section_is_not_stretched_over_the_rest():
+    # 0-180 m of the 300 m renewed: the median rise is above the threshold, yet the
+    # old wire's 120 m keep their readings
+    x, thick = worn_campaigns()
+    renewed = x < 180.0
+    thick[3, renewed] = 12.0
+    (r,) = find_renewals(x, np.arange(2021, 2025), thick)
+    assert (r.start_m, r.end_m) == (0.0, 179.5) and not r.same_texture
+    # nor split by a dropout of 3 m inside it
+    thick[3, (x >= 60.0) & (x < 63.0)] = np.nan
+    (r,) = find_renewals(x, np.arange(2021, 2025), thick)
+    assert (r.start_m, r.end_m) == (0.0, 179.5)
+
+
 def test_a_thin_spot_misplaced_by_a_bin_or_a_stretch_shorter_than_the_minimum_is_not_new_wire():
     x, thick = worn_campaigns()
     years = np.arange(2021, 2025)

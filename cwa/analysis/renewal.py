@@ -146,6 +146,12 @@ def _texture(before: np.ndarray, after: np.ndarray) -> tuple[float, float]:
     return float(np.corrcoef(b[ok], a[ok])[0, 1]), float(ratio)
 
 
+def _same_texture(corr: float, ratio: float) -> bool:
+    return bool(
+        np.isfinite(corr) and corr >= SAME_TEXTURE_CORRELATION and ratio >= SAME_TEXTURE_AMPLITUDE
+    )
+
+
 def _runs(flag: np.ndarray) -> list[tuple[int, int]]:
     """(first, last) indices of the runs of True in a boolean array."""
     edges = np.diff(np.concatenate(([0], flag.astype(np.int8), [0])))
@@ -190,22 +196,25 @@ def find_renewals(position_m, years, avg_thickness_mm) -> list[Renewal]:
         # A bin's own rise must be new wire's too: at the grid's ends the median sees
         # fewer bins and would carry the stretch one bin past its end.
         flag = ((smooth >= RISE_MM) & ~(rise < 0.5 * RISE_MM)).to_numpy()
+        # A dropout inside new wire does not split it: bins without a rise take the
+        # flag of the measured bins on both sides when those agree.
+        state = pd.Series(np.where(rise.notna(), flag, np.nan))
+        flag = (state.ffill() == 1).to_numpy() & (state.bfill() == 1).to_numpy()
         runs = _runs(flag)
         both = np.flatnonzero(np.isfinite(rise.to_numpy()))
         if both.size and np.median(rise.to_numpy()[both]) >= RISE_MM:
-            # Most of the section reads thicker: one stretch, so that a campaign read
-            # with an offset is one note, not one per stretch between worn spots.
-            runs = [(int(both[0]), int(both[-1]))]
+            # Most of the section reads thicker. Read with an offset, it is one stretch
+            # (not one per stretch between worn spots, where the rise dips below the
+            # threshold); new wire over most of it keeps its own runs.
+            whole = slice(int(both[0]), int(both[-1]) + 1)
+            if _same_texture(*_texture(before[whole], after[whole])):
+                runs = [(int(both[0]), int(both[-1]))]
         for first, last in runs:
             if last - first + 1 < min_bins:
                 continue
             sl = slice(first, last + 1)
             corr, ratio = _texture(before[sl], after[sl])
-            same = bool(
-                np.isfinite(corr)
-                and corr >= SAME_TEXTURE_CORRELATION
-                and ratio >= SAME_TEXTURE_AMPLITUDE
-            )
+            same = _same_texture(corr, ratio)
             src = source[k - 1, sl]
             year_before = int(yrs[np.bincount(src[src >= 0]).argmax()])
             found.append(
