@@ -15,8 +15,14 @@ from cwa.analysis.alignment import (
     GIVEN_MISMATCH_MARGIN,
     align_survey,
     resample_to_grid,
+    texture_rms_mm,
 )
-from cwa.analysis.alignment_notes import LOW_CORRELATION, alignment_notes, doubtful_years
+from cwa.analysis.alignment_notes import (
+    LOW_CORRELATION,
+    NEAR_FLAT_MM,
+    alignment_notes,
+    doubtful_years,
+)
 from cwa.analysis.statistics import box_statistics, trend, yearly_statistics
 from cwa.errors import InputError
 from cwa.example_data import make_example_survey
@@ -163,6 +169,24 @@ def test_a_campaign_unrelated_to_the_reference_is_doubtful():
     assert note.startswith("alignment of 2023") and "doubtful" in note
     # the campaigns of the wire itself correlate far above the limit
     assert min(series.correlation[y] for y in (2022, 2024)) > 2 * LOW_CORRELATION
+
+
+def test_a_nearly_flat_campaign_is_not_estimated_rather_than_doubtful():
+    # 2023 replaced by new wire, 12.0 mm with 0.03 mm of coach noise rounded to 0.1 mm:
+    # it correlates with nothing, but misplaced it is still flat, so its losses are not
+    # made wrong by its offset, and it is named as not estimated
+    df, _ = make_example_survey(seed=1)
+    rng = np.random.default_rng(0)
+    new = df["year"] == 2023
+    flat = np.round(12.0 + rng.normal(0.0, 0.03, new.sum()), 1)
+    df.loc[new, "avg_thickness_mm"] = flat
+    df.loc[new, "min_thickness_mm"] = flat - 0.1
+    series = align_survey(_tidy(df))[0]
+    assert series.correlation[2023] < LOW_CORRELATION and 2023 not in series.flat_years
+    assert texture_rms_mm(series, 2023) < NEAR_FLAT_MM < texture_rms_mm(series, 2022)
+    assert doubtful_years(series) == []
+    (note,) = alignment_notes(series)
+    assert note.startswith("alignment of 2023: not estimated: the campaign is nearly flat")
 
 
 def test_a_given_offset_with_the_wrong_sign_is_named():

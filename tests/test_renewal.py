@@ -227,6 +227,9 @@ def test_a_section_renewed_as_a_whole_is_analysed_from_the_renewal_on(tmp_path, 
     assert main(["analyze", str(path), "--out", str(out)]) == 0
     err = capsys.readouterr().err
     assert "wire renewed over the whole section before 2023" in err
+    # the new wire of 2023, rounding noise about 12.0 mm, is not placed and not doubted
+    assert "alignment of 2023: not estimated: the campaign is nearly flat" in err
+    assert "doubtful" not in err
     (section,) = json.loads((out / "findings.json").read_text())["sections"]
     assert section["years"] == [2023, 2024]
     assert section["alignment"]["replaced_years"] == [2021, 2022]

@@ -254,6 +254,20 @@ def _detrended(values: np.ndarray, sampling_interval_m: float) -> np.ndarray:
     return out
 
 
+def texture_rms_mm(series: AlignedSeries, year: int) -> float:
+    """RMS [mm] of a campaign's texture on the grid, as the alignment correlates it (the
+    profile less its running median; the average thickness, else the minimum)."""
+    i = int(np.flatnonzero(series.years == year)[0])
+    values = series.avg_thickness_mm[i]
+    if not np.isfinite(values).any():
+        values = series.min_thickness_mm[i]
+    ok = np.isfinite(values)
+    if not ok.any():
+        return 0.0
+    texture = _detrended(values, series.sampling_interval_m)
+    return float(np.sqrt(np.mean(texture[ok] ** 2)))
+
+
 def _correlation_at_zero_lag(
     reference_mm: np.ndarray, other_mm: np.ndarray, sampling_interval_m: float
 ) -> float:

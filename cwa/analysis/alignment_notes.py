@@ -13,12 +13,17 @@ from __future__ import annotations
 
 import math
 
-from cwa.analysis.alignment import EDGE_M, AlignedSeries
+from cwa.analysis.alignment import EDGE_M, AlignedSeries, texture_rms_mm
 
 #: Below this correlation at the offset used, a campaign's offset is reported as
 #: doubtful: campaigns of one wire correlate 0.72–0.98 on the trial surveys and
 #: 0.80–0.89 on the example ones; unrelated profiles of 600 m reach about 0.1–0.2.
 LOW_CORRELATION = 0.3
+#: A campaign whose texture is this small [mm RMS] is nearly flat: a new wire measured to
+#: 0.1 mm with 0.02–0.05 mm of coach noise has 0.01–0.06 mm, the worn campaigns of the
+#: example survey 0.12–0.15 mm. Where it also correlates below LOW_CORRELATION its offset
+#: is a guess, but one that hardly matters, as a flat campaign's does not.
+NEAR_FLAT_MM = 0.05
 
 
 def doubtful_years(series: AlignedSeries) -> list[int]:
@@ -33,8 +38,18 @@ def doubtful_years(series: AlignedSeries) -> list[int]:
         for y, peak in series.correlation.items()
         if peak < LOW_CORRELATION and y not in series.given_years and y not in unplaced
     }
+    low -= set(_nearly_flat(series, low))
     named = set(series.far_match) | set(series.mirror_match) | set(series.given_mismatch)
     return sorted(named | set(series.given_distance) | low)
+
+
+def _nearly_flat(series: AlignedSeries, years) -> list[int]:
+    """Those of ``years`` (not the reference) whose texture is below :data:`NEAR_FLAT_MM`."""
+    return [
+        y
+        for y in sorted(years)
+        if y != series.reference_year and texture_rms_mm(series, y) < NEAR_FLAT_MM
+    ]
 
 
 def alignment_notes(series: AlignedSeries) -> list[str]:
@@ -100,6 +115,19 @@ def alignment_notes(series: AlignedSeries) -> list[str]:
                 "give --campaign-offset if it is known"
             )
             named.add(year)
+    low = [
+        y
+        for y, peak in series.correlation.items()
+        if peak < LOW_CORRELATION and y not in series.given_years and y not in named
+    ]
+    for year in _nearly_flat(series, set(low) - set(series.flat_years)):
+        notes.append(
+            f"alignment of {year}: not estimated: the campaign is nearly flat (texture "
+            f"{texture_rms_mm(series, year):.3f} mm RMS, as a new wire measured to 0.1 mm), "
+            f"so the {series.shift_m[year]:+.2f} m found is a guess, which hardly matters to "
+            "its losses; give --campaign-offset if it is known"
+        )
+        named.add(year)
     for year, (other_m, other_corr) in sorted(series.ambiguous_match.items()):
         if year in named or year in doubtful:
             continue
