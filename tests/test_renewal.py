@@ -51,8 +51,8 @@ def test_a_renewed_stretch_is_found_where_and_when_it_was_renewed():
     # the running median keeps the step's edges: exact to the bin
     assert (r.start_m, r.end_m) == (100.0, 130.0)
     assert (r.year_before, r.year_after) == (2022, 2023)
-    # the rise is measured against 2022, a year's wear before the 2023 reading it replaced
-    assert r.rise_mm == pytest.approx(np.median(thick[2, renewed] - thick[1, renewed]), abs=0.05)
+    # the rise is the new 12.0 mm over the old wire's 2022 level there, to a 0.1 mm step
+    assert r.rise_mm == pytest.approx(12.0 - np.median(thick[1, renewed]), abs=0.1)
     assert r.after_mm == pytest.approx(12.0, abs=0.05)
     assert not r.same_texture
     assert "wire renewed: 100.0–130.0 m" in r.note()
