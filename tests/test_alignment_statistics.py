@@ -155,15 +155,21 @@ def test_a_best_match_at_the_end_of_a_search_a_short_stretch_caps_is_named(seed)
     assert doubtful_years(series) == []
 
 
-def test_a_campaign_unrelated_to_the_reference_is_doubtful():
-    # 2023 replaced by rounded noise about the same mean: nothing in it matches.
+def _2023_as_noise(mean_mm: float, sd_mm: float):
+    """The example survey (seed 1) aligned with its 2023 campaign replaced by noise of
+    ``sd_mm`` about ``mean_mm``, rounded to 0.1 mm (the minimum 0.1 mm below)."""
     df, _ = make_example_survey(seed=1)
     rng = np.random.default_rng(0)
     other = df["year"] == 2023
-    noise = np.round(10.9 + rng.normal(0.0, 0.1, other.sum()), 1)
+    noise = np.round(mean_mm + rng.normal(0.0, sd_mm, other.sum()), 1)
     df.loc[other, "avg_thickness_mm"] = noise
     df.loc[other, "min_thickness_mm"] = noise - 0.1
-    series = align_survey(_tidy(df))[0]
+    return align_survey(_tidy(df))[0]
+
+
+def test_a_campaign_unrelated_to_the_reference_is_doubtful():
+    # 2023 replaced by rounded noise about the same mean: nothing in it matches.
+    series = _2023_as_noise(10.9, 0.1)
     assert series.correlation[2023] < LOW_CORRELATION
     (note,) = alignment_notes(series)
     assert note.startswith("alignment of 2023") and "doubtful" in note
@@ -175,13 +181,7 @@ def test_a_nearly_flat_campaign_is_not_estimated_rather_than_doubtful():
     # 2023 replaced by new wire, 12.0 mm with 0.03 mm of coach noise rounded to 0.1 mm:
     # it correlates with nothing, but misplaced it is still flat, so its losses are not
     # made wrong by its offset, and it is named as not estimated
-    df, _ = make_example_survey(seed=1)
-    rng = np.random.default_rng(0)
-    new = df["year"] == 2023
-    flat = np.round(12.0 + rng.normal(0.0, 0.03, new.sum()), 1)
-    df.loc[new, "avg_thickness_mm"] = flat
-    df.loc[new, "min_thickness_mm"] = flat - 0.1
-    series = align_survey(_tidy(df))[0]
+    series = _2023_as_noise(12.0, 0.03)
     assert series.correlation[2023] < LOW_CORRELATION and 2023 not in series.flat_years
     assert texture_rms_mm(series, 2023) < NEAR_FLAT_MM < texture_rms_mm(series, 2022)
     assert doubtful_years(series) == []
