@@ -14,7 +14,6 @@ from cwa.analysis.alignment import (
     GIVEN_DISTANCE_M_PER_MM,
     GIVEN_MISMATCH_MARGIN,
     align_survey,
-    resample_to_grid,
     texture_rms_mm,
 )
 from cwa.analysis.alignment_notes import (
@@ -23,6 +22,7 @@ from cwa.analysis.alignment_notes import (
     alignment_notes,
     doubtful_years,
 )
+from cwa.analysis.grid import resample_to_grid
 from cwa.analysis.statistics import box_statistics, trend, yearly_statistics
 from cwa.errors import InputError
 from cwa.example_data import make_example_survey

@@ -6,17 +6,14 @@ cross-correlating the thickness profiles, with sub-bin precision from a parabola
 through the correlation peak. The offset is reported as ``shift_m[year]``: the
 distance added to that year's reported positions to bring them onto the reference
 grid. All years are then resampled onto the reference grid by bin overlap before any
-differencing.
+differencing (:mod:`cwa.analysis.grid`); the correlation itself is in
+:mod:`cwa.analysis.correlation`.
 
 The search covers a few metres of GPS error. A campaign that matches the reference far
 better beyond it, or with its positions reversed, or hardly at all, is not moved but
 recorded, and :mod:`cwa.analysis.alignment_notes` names it: each of those places it
 wrongly, and a misplaced campaign shows in the results only as ghost irregularities and
 odd losses.
-
-Resampling by overlap keeps decisions conservative: a new bin's average is the
-overlap-weighted mean of the old bins it covers, and its minimum is the lowest
-minimum of the old bins it overlaps, so a thin spot is never diluted by resampling.
 """
 
 from __future__ import annotations
@@ -25,8 +22,16 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.ndimage import median_filter
 
+from cwa.analysis.correlation import (
+    correlation_at_zero_lag,
+    correlation_by_lag,
+    detrended,
+    estimate_shift,
+    peak_shift,
+    runner_up,
+)
+from cwa.analysis.grid import resample_to_grid, sampling_interval
 from cwa.errors import InputError
 
 #: Offsets beyond this are not searched [m] (GPS errors of a few metres).
@@ -74,12 +79,6 @@ AMBIGUITY_EXCLUSION_M = 1.5
 #: 30 m (±7.5 m; with the ambiguity 11), and none of the right ones. From 42 m on the
 #: search reaches the ±10 m asked for and is not capped.
 EDGE_M = 1.0
-#: Running-median window [m] removed before correlating: keeps the local texture,
-#: drops the slow wear trend that differs from year to year.
-DETREND_WINDOW_M = 15.0
-#: An old bin must cover at least this share of a new bin to give it a minimum
-#: (slivers from floating-point edges do not count).
-MIN_OVERLAP_FRACTION = 0.05
 
 
 @dataclass(frozen=True)
@@ -178,82 +177,6 @@ class AlignedSeries:
         return {"avg": self.avg_thickness_mm, "min": self.min_thickness_mm}[kind]
 
 
-def sampling_interval(positions_by_year: list[np.ndarray]) -> float:
-    """Bin length [m]: the median spacing of consecutive reported positions."""
-    diffs = [np.diff(np.sort(p)) for p in positions_by_year if p.size > 1]
-    steps = np.concatenate(diffs) if diffs else np.empty(0)
-    steps = steps[steps > 1e-9]
-    if steps.size == 0:
-        raise InputError("a campaign needs at least two bins to tell the bin length")
-    return float(np.round(np.median(steps), 6))
-
-
-def resample_to_grid(
-    position_m: np.ndarray,
-    avg_mm: np.ndarray,
-    min_mm: np.ndarray,
-    grid_m: np.ndarray,
-    sampling_interval_m: float,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Resample bins of length ``sampling_interval_m`` onto ``grid_m`` by overlap.
-
-    Parameters
-    ----------
-    position_m : ndarray
-        Sorted centres of the original bins [m] (already shifted).
-    avg_mm, min_mm : ndarray
-        Average and minimum thickness of the original bins [mm], NaN for gaps.
-    grid_m : ndarray
-        Uniformly spaced centres of the new bins [m].
-    sampling_interval_m : float
-        Length of both the original and the new bins [m].
-
-    Returns
-    -------
-    avg_mm, min_mm : ndarray
-        On ``grid_m``. The average is the overlap-weighted mean of the original bins
-        that have a value, NaN when they cover less than half the new bin; the
-        minimum is the lowest minimum of the original bins that overlap it.
-    """
-    dx = sampling_interval_m
-    n = grid_m.size
-    w_sum = np.zeros(n)
-    a_sum = np.zeros(n)
-    m_low = np.full(n, np.inf)
-    # Each new bin overlaps at most three original bins of the same length (plus
-    # irregular spacing); scan neighbours around the insertion point.
-    base = np.searchsorted(position_m, grid_m)
-    for off in range(-2, 3):
-        j = base + off
-        valid = (j >= 0) & (j < position_m.size)
-        jj = np.clip(j, 0, position_m.size - 1)
-        overlap = np.clip(dx - np.abs(position_m[jj] - grid_m), 0.0, None) / dx
-        overlap = np.where(valid, overlap, 0.0)
-        a = avg_mm[jj]
-        m = min_mm[jj]
-        has_a = (overlap > 0) & np.isfinite(a)
-        w_sum += np.where(has_a, overlap, 0.0)
-        a_sum += np.where(has_a, overlap * np.where(np.isfinite(a), a, 0.0), 0.0)
-        has_m = (overlap > MIN_OVERLAP_FRACTION) & np.isfinite(m)
-        m_low = np.where(has_m, np.minimum(m_low, np.where(np.isfinite(m), m, np.inf)), m_low)
-    avg_out = np.where(w_sum >= 0.5, a_sum / np.maximum(w_sum, 1e-12), np.nan)
-    min_out = np.where(np.isfinite(m_low), m_low, np.nan)
-    return avg_out, min_out
-
-
-def _detrended(values: np.ndarray, sampling_interval_m: float) -> np.ndarray:
-    """Mean-free local texture: the profile minus its running median, gaps as 0."""
-    filled = values.copy()
-    ok = np.isfinite(filled)
-    if not ok.any():
-        return np.zeros_like(values)
-    filled[~ok] = np.interp(np.flatnonzero(~ok), np.flatnonzero(ok), filled[ok])
-    size = max(3, int(round(DETREND_WINDOW_M / sampling_interval_m)) | 1)
-    out = filled - median_filter(filled, size=size, mode="nearest")
-    out[~ok] = 0.0
-    return out
-
-
 def texture_rms_mm(series: AlignedSeries, year: int) -> float:
     """RMS [mm] of a campaign's texture on the grid, as the alignment correlates it (the
     profile less its running median; the average thickness, else the minimum)."""
@@ -264,108 +187,8 @@ def texture_rms_mm(series: AlignedSeries, year: int) -> float:
     ok = np.isfinite(values)
     if not ok.any():
         return 0.0
-    texture = _detrended(values, series.sampling_interval_m)
+    texture = detrended(values, series.sampling_interval_m)
     return float(np.sqrt(np.mean(texture[ok] ** 2)))
-
-
-def _correlation_at_zero_lag(
-    reference_mm: np.ndarray, other_mm: np.ndarray, sampling_interval_m: float
-) -> float:
-    """Normalised correlation of two detrended profiles on one grid, as they lie.
-
-    Gaps are 0 after detrending, so they add nothing to either sum.
-    """
-    a = _detrended(reference_mm, sampling_interval_m)
-    b = _detrended(other_mm, sampling_interval_m)
-    norm = np.sqrt(np.sum(a * a) * np.sum(b * b))
-    return float(np.sum(a * b) / norm) if norm > 0 else float("nan")
-
-
-def estimate_shift(
-    reference_mm: np.ndarray,
-    other_mm: np.ndarray,
-    sampling_interval_m: float,
-    max_shift_m: float = DEFAULT_MAX_SHIFT_M,
-) -> tuple[float, float]:
-    """Offset of one profile against a reference on the same uniform grid.
-
-    Parameters
-    ----------
-    reference_mm, other_mm : ndarray
-        Thickness profiles on the same grid (NaN for gaps) [mm].
-    sampling_interval_m : float
-        Grid spacing [m].
-    max_shift_m : float
-        Largest offset searched [m].
-
-    Returns
-    -------
-    shift_m : float
-        Distance [m] to add to ``other``'s positions so that it lines up with the
-        reference: ``other(x) ≈ reference(x + shift_m)``.
-    peak_correlation : float
-        Normalised correlation at the peak (1 = identical texture).
-    """
-    lags, corr = _correlation_by_lag(reference_mm, other_mm, sampling_interval_m, max_shift_m)
-    return _peak_shift(lags, corr, sampling_interval_m)
-
-
-def _peak_shift(
-    lags: np.ndarray, corr: np.ndarray | None, sampling_interval_m: float
-) -> tuple[float, float]:
-    """The offset [m] and correlation of the peak of a correlation-by-lag curve, refined
-    below a bin by a parabola through it; (0, 0) where there is no texture."""
-    if corr is None:
-        return 0.0, 0.0
-    k = int(np.argmax(corr))
-    frac = 0.0
-    if 0 < k < corr.size - 1:
-        c0, c1, c2 = corr[k - 1], corr[k], corr[k + 1]
-        denom = c0 - 2.0 * c1 + c2
-        if denom < 0.0:
-            frac = 0.5 * (c0 - c2) / denom
-    # A feature at reference position x appears in `other` at x - L: adding L aligns.
-    return float((lags[k] + frac) * sampling_interval_m), float(corr[k])
-
-
-def _correlation_by_lag(
-    reference_mm: np.ndarray, other_mm: np.ndarray, sampling_interval_m: float, max_shift_m: float
-) -> tuple[np.ndarray, np.ndarray | None]:
-    """Lags [bins] within ``max_shift_m`` (and a quarter of the grid) and the normalised
-    correlation of the detrended profiles at each (None if either has no texture)."""
-    ref = _detrended(reference_mm, sampling_interval_m)
-    oth = _detrended(other_mm, sampling_interval_m)
-    n = ref.size
-    max_lag = n // 4
-    if np.isfinite(max_shift_m):
-        max_lag = min(int(np.ceil(max_shift_m / sampling_interval_m)), max_lag)
-    lags = np.arange(-max_lag, max_lag + 1)
-    norm = np.sqrt(np.sum(ref * ref) * np.sum(oth * oth))
-    if norm <= 0.0:
-        return lags, None
-    # FFT cross-correlation c[L] = sum_i ref[i + L] * oth[i] over the overlap.
-    size = 1 << int(np.ceil(np.log2(2 * n)))
-    spec = np.fft.rfft(ref, size) * np.conj(np.fft.rfft(oth, size))
-    full = np.fft.irfft(spec, size)
-    return lags, full[lags % size] / norm
-
-
-def _runner_up(
-    lags: np.ndarray, corr: np.ndarray | None, sampling_interval_m: float
-) -> tuple[float, float, float] | None:
-    """The best correlation of a correlation-by-lag curve, and the best offset farther
-    than :data:`AMBIGUITY_EXCLUSION_M` from it [m, in the convention of ``shift_m``]
-    with its correlation; None where there is no texture or no such offset inside the
-    search."""
-    if corr is None:
-        return None
-    lag_m = lags * sampling_interval_m
-    k = int(np.argmax(corr))
-    away = np.abs(lag_m - lag_m[k]) > AMBIGUITY_EXCLUSION_M
-    if not away.any():
-        return None
-    j = int(np.argmax(np.where(away, corr, -np.inf)))
-    return float(corr[k]), float(lag_m[j]), float(corr[j])
 
 
 def align_series(
@@ -461,7 +284,7 @@ def align_series(
         return _refined_at(pos, y, estimate_shift(ref_profile, prof, dx, search_m)[0])
 
     def _flat(prof):
-        return not np.any(_detrended(prof, dx))
+        return not np.any(detrended(prof, dx))
 
     flat = [ref_year] if _flat(ref_profile) else []
     shift: dict[int, float] = {}
@@ -489,7 +312,7 @@ def align_series(
                 )
             shift[y] = known[y]
             prof, _ = resample_to_grid(pos + shift[y], profile(y), min_by_year[y], ref_grid, dx)
-            corr[y] = _correlation_at_zero_lag(ref_profile, prof, dx)
+            corr[y] = correlation_at_zero_lag(ref_profile, prof, dx)
             # What the estimate would give, to catch a mistyped offset.
             prof, _ = resample_to_grid(pos, profile(y), min_by_year[y], ref_grid, dx)
             estimate = _refined_shift(prof, pos, y, max_shift_m)
@@ -501,14 +324,14 @@ def align_series(
         prof, _ = resample_to_grid(pos, profile(y), min_by_year[y], ref_grid, dx)
         if _flat(prof):
             flat.append(y)
-        lags, curve = _correlation_by_lag(ref_profile, prof, dx, max_shift_m)
-        shift[y], corr[y] = _refined_at(pos, y, _peak_shift(lags, curve, dx)[0])
+        lags, curve = correlation_by_lag(ref_profile, prof, dx, max_shift_m)
+        shift[y], corr[y] = _refined_at(pos, y, peak_shift(lags, curve, dx)[0])
         if curve is not None and lags[-1] < np.ceil(max_shift_m / dx):
             # a search capped by the stretch: a peak at its end may not be the peak
             reach = int(lags[-1]) - abs(int(lags[int(np.argmax(curve))]))
             if reach * dx <= EDGE_M:
                 edge[y] = float(lags[-1] * dx)
-        other = _runner_up(lags, curve, dx)
+        other = runner_up(lags, curve, dx, AMBIGUITY_EXCLUSION_M)
         if other is not None and other[2] >= other[0] - AMBIGUITY_MARGIN:
             # refined as the offset used is, so that the two correlations compare
             rival_m, rival_corr = _refined_at(pos, y, other[1])

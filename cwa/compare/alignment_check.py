@@ -14,7 +14,9 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from cwa.analysis.alignment import AlignedSeries, estimate_shift, resample_to_grid
+from cwa.analysis.alignment import AlignedSeries
+from cwa.analysis.correlation import estimate_shift
+from cwa.analysis.grid import resample_to_grid
 from cwa.compare.noise_floor import NoiseFloor, offsets_since_reference, yearly_loss_noise_floor
 
 #: Gap between the alignment and the model's forecast worth a warning [m]: a fifth of

@@ -1,6 +1,6 @@
 """The error of resampling a campaign onto the survey's grid, estimated from its own bins.
 
-The alignment (:func:`cwa.analysis.alignment.resample_to_grid`) puts each campaign on
+The alignment (:func:`cwa.analysis.grid.resample_to_grid`) puts each campaign on
 the reference campaign's grid by bin overlap: a grid bin that sits a fraction f of a
 bin after one of the campaign's bins gets (1 − f)·B_j + f·B_{j+1}. What the grid bin
 should hold is the wire's average over that bin. For a profile band-limited below the

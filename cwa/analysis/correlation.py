@@ -1,0 +1,130 @@
+"""Offsets between two thickness profiles by cross-correlating their texture.
+
+A campaign's offset against the reference is the lag at which their local texture
+(each profile less its running median, so that the slow wear trend, which differs from
+year to year, does not count) correlates best, refined below a bin by a parabola
+through the peak. :mod:`cwa.analysis.alignment` decides which lags to search and what
+to make of the curve; this module holds the curve itself.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.ndimage import median_filter
+
+#: Running-median window [m] removed before correlating: keeps the local texture,
+#: drops the slow wear trend that differs from year to year.
+DETREND_WINDOW_M = 15.0
+
+
+def detrended(values: np.ndarray, sampling_interval_m: float) -> np.ndarray:
+    """Mean-free local texture: the profile minus its running median, gaps as 0."""
+    filled = values.copy()
+    ok = np.isfinite(filled)
+    if not ok.any():
+        return np.zeros_like(values)
+    filled[~ok] = np.interp(np.flatnonzero(~ok), np.flatnonzero(ok), filled[ok])
+    size = max(3, int(round(DETREND_WINDOW_M / sampling_interval_m)) | 1)
+    out = filled - median_filter(filled, size=size, mode="nearest")
+    out[~ok] = 0.0
+    return out
+
+
+def correlation_at_zero_lag(
+    reference_mm: np.ndarray, other_mm: np.ndarray, sampling_interval_m: float
+) -> float:
+    """Normalised correlation of two detrended profiles on one grid, as they lie.
+
+    Gaps are 0 after detrending, so they add nothing to either sum.
+    """
+    a = detrended(reference_mm, sampling_interval_m)
+    b = detrended(other_mm, sampling_interval_m)
+    norm = np.sqrt(np.sum(a * a) * np.sum(b * b))
+    return float(np.sum(a * b) / norm) if norm > 0 else float("nan")
+
+
+def estimate_shift(
+    reference_mm: np.ndarray,
+    other_mm: np.ndarray,
+    sampling_interval_m: float,
+    max_shift_m: float,
+) -> tuple[float, float]:
+    """Offset of one profile against a reference on the same uniform grid.
+
+    Parameters
+    ----------
+    reference_mm, other_mm : ndarray
+        Thickness profiles on the same grid (NaN for gaps) [mm].
+    sampling_interval_m : float
+        Grid spacing [m].
+    max_shift_m : float
+        Largest offset searched [m].
+
+    Returns
+    -------
+    shift_m : float
+        Distance [m] to add to ``other``'s positions so that it lines up with the
+        reference: ``other(x) ≈ reference(x + shift_m)``.
+    peak_correlation : float
+        Normalised correlation at the peak (1 = identical texture).
+    """
+    lags, corr = correlation_by_lag(reference_mm, other_mm, sampling_interval_m, max_shift_m)
+    return peak_shift(lags, corr, sampling_interval_m)
+
+
+def peak_shift(
+    lags: np.ndarray, corr: np.ndarray | None, sampling_interval_m: float
+) -> tuple[float, float]:
+    """The offset [m] and correlation of the peak of a correlation-by-lag curve, refined
+    below a bin by a parabola through it; (0, 0) where there is no texture."""
+    if corr is None:
+        return 0.0, 0.0
+    k = int(np.argmax(corr))
+    frac = 0.0
+    if 0 < k < corr.size - 1:
+        c0, c1, c2 = corr[k - 1], corr[k], corr[k + 1]
+        denom = c0 - 2.0 * c1 + c2
+        if denom < 0.0:
+            frac = 0.5 * (c0 - c2) / denom
+    # A feature at reference position x appears in `other` at x - L: adding L aligns.
+    return float((lags[k] + frac) * sampling_interval_m), float(corr[k])
+
+
+def correlation_by_lag(
+    reference_mm: np.ndarray, other_mm: np.ndarray, sampling_interval_m: float, max_shift_m: float
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """Lags [bins] within ``max_shift_m`` (and a quarter of the grid) and the normalised
+    correlation of the detrended profiles at each (None if either has no texture)."""
+    ref = detrended(reference_mm, sampling_interval_m)
+    oth = detrended(other_mm, sampling_interval_m)
+    n = ref.size
+    max_lag = n // 4
+    if np.isfinite(max_shift_m):
+        max_lag = min(int(np.ceil(max_shift_m / sampling_interval_m)), max_lag)
+    lags = np.arange(-max_lag, max_lag + 1)
+    norm = np.sqrt(np.sum(ref * ref) * np.sum(oth * oth))
+    if norm <= 0.0:
+        return lags, None
+    # FFT cross-correlation c[L] = sum_i ref[i + L] * oth[i] over the overlap.
+    size = 1 << int(np.ceil(np.log2(2 * n)))
+    spec = np.fft.rfft(ref, size) * np.conj(np.fft.rfft(oth, size))
+    full = np.fft.irfft(spec, size)
+    return lags, full[lags % size] / norm
+
+
+def runner_up(
+    lags: np.ndarray, corr: np.ndarray | None, sampling_interval_m: float, exclusion_m: float
+) -> tuple[float, float, float] | None:
+    """The best correlation of a correlation-by-lag curve, and the best offset farther
+    than ``exclusion_m`` [m] from it (in the convention of ``shift_m`` of
+    :class:`cwa.analysis.alignment.AlignedSeries`) with its correlation; None where there
+    is no texture or no such offset inside the search."""
+    if corr is None:
+        return None
+    lag_m = lags * sampling_interval_m
+    k = int(np.argmax(corr))
+    away = np.abs(lag_m - lag_m[k]) > exclusion_m
+    if not away.any():
+        return None
+    j = int(np.argmax(np.where(away, corr, -np.inf)))
+    return float(corr[k]), float(lag_m[j]), float(corr[j])
