@@ -15,8 +15,8 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Sequence
 
-from cwa.synth import TruthSettings
 from cwa.trials import BASE_SPREAD_KMH, YEARS, Trial, catalogue_without, twin_of
+from cwa.truth import TruthSettings
 
 #: The arcing trial's line: a C440 in poor condition, with an installation height
 #: irregularity of this RMS [mm] (the documented profile, cwa.wear.irregularity; "high"

@@ -52,12 +52,8 @@ from cwa.compare.scores import block_means, loss_scores
 from cwa.compare.simulations import CompareCase
 from cwa.sim.presets import get_preset
 from cwa.survey import read_survey
-from cwa.synth import (
-    SyntheticSurvey,
-    TruthSettings,
-    synthesize_survey,
-    truth_height_irregularity,
-)
+from cwa.synth import SyntheticSurvey, synthesize_survey
+from cwa.truth import TruthSettings, truth_height_irregularity
 from cwa.wear.evolution import speed_spread
 
 #: Campaigns of every trial: three intervals, two to calibrate on and one to score.

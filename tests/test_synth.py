@@ -16,13 +16,8 @@ from cwa.errors import InputError
 from cwa.sim.model import Pantograph
 from cwa.sim.results import SimulationResult
 from cwa.survey import read_survey
-from cwa.synth import (
-    ARC_K3_FACTOR,
-    SurveyArtefacts,
-    TruthSettings,
-    synthesize_survey,
-    truth_terms,
-)
+from cwa.synth import SurveyArtefacts, synthesize_survey
+from cwa.truth import ARC_K3_FACTOR, TruthSettings, truth_terms
 from cwa.wear.terms import ArcingWear
 
 LINE = tiny_catenary(n_spans=5, analysed_spans=(2, 4))

@@ -16,7 +16,8 @@ from cwa.compare.noise_floor import yearly_loss_noise_floor
 from cwa.compare.scores import yearly_loss_mm
 from cwa.sim.presets import get_preset
 from cwa.survey import read_survey
-from cwa.synth import TruthSettings, synthesize_survey
+from cwa.synth import synthesize_survey
+from cwa.truth import TruthSettings
 
 pytestmark = pytest.mark.slow
 

@@ -5,7 +5,8 @@ format ``year, position_m, avg_thickness_mm, min_thickness_mm``, survey 0 m at t
 of the analysed section) and beside it the truth sidecar ``<stem>.truth.json``: the
 noise-free average and minimum thickness loss of every campaign on the true bins, the
 effects and their parameters, the speeds, directions, uplift, current, traffic, seed
-and campaign offsets. See :mod:`cwa.synth` for the truth model and the artefacts.
+and campaign offsets. See :mod:`cwa.truth` for the truth model and :mod:`cwa.synth`
+for the artefacts.
 """
 
 from __future__ import annotations
@@ -66,7 +67,7 @@ def add_arguments(p) -> None:
         "--truth-arc-k3-factor",
         type=float,
         default=None,
-        help="factor on k3 of the arc term in the truth (default 1e6, see cwa.synth)",
+        help="factor on k3 of the arc term in the truth (default 1e6, see cwa.truth)",
     )
     p.add_argument(
         "--truth-point-mass",
@@ -125,7 +126,8 @@ def truth_path(survey_path: Path) -> Path:
 
 
 def run(args) -> int:
-    from cwa.synth import ARC_K3_FACTOR, TruthSettings, synthesize_survey, truth_terms
+    from cwa.synth import synthesize_survey
+    from cwa.truth import ARC_K3_FACTOR, TruthSettings, truth_terms
     from cwa.wear.evolution import passes_per_month
 
     out = args.out
