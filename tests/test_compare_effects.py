@@ -11,7 +11,7 @@ from cwa.compare.catalogue import (
     load_effect_file,
     select_effects,
 )
-from cwa.compare.dynamic import dynamic_effects, is_dynamic, is_searched
+from cwa.compare.dynamic import dynamic_effects, is_dynamic
 from cwa.compare.effects import (
     IntervalConditions,
     SimulatedPass,
@@ -20,6 +20,7 @@ from cwa.compare.effects import (
     check_needs,
     signature_matrix,
 )
+from cwa.compare.line_effects import is_searched
 from cwa.errors import InputError
 from cwa.sim.model import RunSettings
 from cwa.wear.evolution import SpeedDistribution

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 from test_compare_run import tiny_case, worn_survey
 
-from cwa.compare.dynamic import STEADY_ARM_MASSES_KG, dynamic_effects
+from cwa.compare.dynamic import dynamic_effects
+from cwa.compare.line_effects import STEADY_ARM_MASSES_KG
 from cwa.compare.run import compare_survey
 from cwa.compare.summary import summary_lines
 from cwa.errors import InputError

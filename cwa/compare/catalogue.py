@@ -23,7 +23,7 @@ import sys
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 
-from cwa.compare.dynamic import dynamic_effects, is_dynamic, is_searched
+from cwa.compare.dynamic import dynamic_effects, is_dynamic
 from cwa.compare.effects import (
     KNOWN_NEEDS,
     Effect,
@@ -31,6 +31,7 @@ from cwa.compare.effects import (
     builtin_effects,
     check_needs,
 )
+from cwa.compare.line_effects import is_searched
 from cwa.compare.simulations import CompareCase
 from cwa.errors import InputError
 from cwa.sim.model import RunSettings

@@ -71,6 +71,17 @@ class EffectParameter:
     description: str
 
 
+def share_parameter(name: str) -> EffectParameter:
+    """The fitted factor on a dynamic effect's signature, the share of the traffic that
+    runs as its variant (:mod:`cwa.compare.dynamic`)."""
+    return EffectParameter(
+        f"s_{name}",
+        "-",
+        True,
+        "share of the traffic running as the variant (times the wear terms' scale)",
+    )
+
+
 @dataclass(frozen=True)
 class SimulatedPass:
     """One simulated pass of an interval and the share of the traffic it stands for.

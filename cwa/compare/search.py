@@ -1,6 +1,6 @@
 """The search of the effects with a position or a size to find (mass, pre-sag).
 
-A searched effect (:func:`cwa.compare.dynamic.is_searched`) has a grid of points to
+A searched effect (:func:`cwa.compare.line_effects.is_searched`) has a grid of points to
 try, each a variant of the line; :func:`search_effects` simulates them, keeps the point
 with the lowest training BIC and returns its signature at every speed of the traffic.
 """
@@ -79,7 +79,7 @@ def search_effects(
     Parameters
     ----------
     searching : mapping of str to effect
-        The searched effects (:func:`cwa.compare.dynamic.is_searched`), by name.
+        The searched effects (:func:`cwa.compare.line_effects.is_searched`), by name.
     signatures : mapping of str to ndarray, shape (intervals, bins)
         Signatures of the effects already signed [mm]; ``reference`` among them.
     reference : sequence of str
