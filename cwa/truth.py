@@ -176,7 +176,7 @@ class TruthSettings:
         rms = self.height_irregularity_rms_mm
         if not (math.isfinite(rms) and rms >= 0):
             raise InputError(f"the height irregularity's RMS must be >= 0 mm, got {rms}")
-        # positions are checked against the line in :func:`synthesize_survey`
+        # positions are checked against the line in :func:`truth_catenary`
         object.__setattr__(self, "point_masses", point_masses(self.point_masses, math.inf))
 
 
