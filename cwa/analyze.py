@@ -162,8 +162,9 @@ def _spectra(series: AlignedSeries, kind: str, settings: AnalysisSettings, notes
         if ar.order >= 0.9 * ar.orders[-1]:
             notes.append(
                 f"{year} {kind}: AIC is lowest at order {ar.order}, near the largest searched "
-                f"({ar.orders[-1]}): the AIC curve is flat there and the spectrum may be "
-                "over-fitted (nearly periodic structure); see the NAIC figure"
+                f"({ar.orders[-1]}): a lower minimum may lie beyond it (--max-ar-order searches "
+                "further, up to a third of the bins), and an order this high may over-fit a "
+                "nearly periodic profile; see the NAIC figure"
             )
         wl = welch_spectrum(bridged.values, dx)
         peaks = spectral_peaks(ar, settings.span_m, settings.dropper_spacing_m)

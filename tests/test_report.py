@@ -120,6 +120,8 @@ def test_report_year_default_folder_and_model_hook(survey_csv, tmp_path, monkeyp
     # Sections in the issue's order; no model section, the appendix says why.
     ids = re.findall(r'<section id="([^"]+)"', html)
     assert ids == ["actions", "condition", "why", "irregularities", "appendix"]
+    # the order selection the notes point to is a figure of the report itself
+    assert "Normalised AIC against the AR order per campaign" in html
     assert "Model comparison was requested (--preset dutch-1.5kv" in html
     assert sha in html and survey_csv.name in html
     for package in ("numpy", "scipy", "pandas", "statsmodels", "PyWavelets", "matplotlib", "numba"):

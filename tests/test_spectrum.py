@@ -6,12 +6,14 @@ from scipy.integrate import trapezoid
 from scipy.signal import find_peaks, freqz, lfilter
 from statsmodels.regression.linear_model import yule_walker
 
+from cwa.analysis.alignment import align_series
 from cwa.analysis.spectrum import (
     ar_spectrum,
     spectral_peaks,
     structure_label,
     welch_spectrum,
 )
+from cwa.analyze import AnalysisSettings, analyze_series
 from cwa.errors import InputError
 
 DX_M = 0.5  # survey grid, REFERENCE.md section 1
@@ -70,6 +72,34 @@ def test_aic_order_on_plateau():
     assert spectrum.naic.min() == 0.0 and spectrum.naic.max() == 1.0
     assert spectrum.naic[spectrum.order - 1] == 0.0
     np.testing.assert_array_equal(spectrum.orders, np.arange(1, 101))
+
+
+def _ar_survey(denominator, n, seed):
+    """Two campaigns of one AR texture [mm] about 11 mm, the second 0.1 mm thinner."""
+    texture = simulate_ar(denominator, n, seed)
+    avg = 11.0 + 0.1 * texture / texture.std()
+    position = DX_M * np.arange(n)
+    positions = {2021: position, 2022: position}
+    avgs = {2021: avg, 2022: avg - 0.1}
+    return align_series(positions, avgs, {y: a - 0.05 for y, a in avgs.items()})
+
+
+def test_an_order_at_the_end_of_the_search_is_noted_and_one_inside_is_not():
+    # A true AR(8): searched to order 4, AIC can only fall to the end of the search, so
+    # each campaign is noted as possibly under-searched; searched to 60 the minimum lies
+    # well inside (13 on this seed, 11–13 on seeds 4–8) and nothing is noted.
+    denominator = np.convolve(
+        np.convolve(pole_pair(0.95, 0.05), pole_pair(0.9, 0.18)),
+        np.convolve(pole_pair(0.9, 0.3), pole_pair(0.85, 0.42)),
+    )
+    series = _ar_survey(denominator, 1200, seed=4)
+    short = analyze_series(series, ["avg"], AnalysisSettings(max_ar_order=4))
+    noted = [w for w in short.warnings if "near the largest searched (4)" in w]
+    assert sorted(w.split()[0] for w in noted) == ["2021", "2022"]
+    assert all("--max-ar-order" in w for w in noted)
+    wide = analyze_series(series, ["avg"], AnalysisSettings(max_ar_order=60))
+    assert all(8 <= s.ar.order < 54 for s in wide.spectra)
+    assert not [w for w in wide.warnings if "near the largest searched" in w]
 
 
 def test_dropper_sinusoid_in_red_noise():

@@ -436,6 +436,16 @@ def _why_section(findings, with_figures, settings) -> Section:
                     "dashed), peaks of the latest campaign labelled with the structure they match.",
                 )
             )
+            sec.blocks.append(
+                FigureBlock(
+                    f"naic-{key}",
+                    fig_mod.naic_curves(f),
+                    "Normalised AIC against the AR order per campaign, the order chosen marked "
+                    "(the seed's order selection): a curve still falling at the largest order "
+                    "searched means a nearly periodic profile, whose AR spectrum may be "
+                    "over-fitted (see the notes from the analysis).",
+                )
+            )
         for kind in f.kinds:
             if any(k == kind for _, k in f.scalograms):
                 sec.blocks.append(
