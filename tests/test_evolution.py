@@ -12,6 +12,7 @@ from cwa.sim.results import SimulationResult
 from cwa.wear.evolution import (
     DAYS_PER_MONTH,
     EvolutionSettings,
+    bins_centred_on,
     evolve_wear,
     interval_ends_months,
     passes_per_month,
@@ -256,6 +257,43 @@ def test_initial_state_from_a_thickness_loss():
         (worn.thickness_mm[0] - worn.thickness_mm[-1])[worn.in_section]
         < (12.0 - fresh.thickness_mm[-1])[fresh.in_section]
     )
+
+
+@pytest.mark.parametrize(
+    ("centres", "start"),
+    [
+        (20.0 + 0.5 * np.arange(40), 0.25),  # a survey reported at 0, 0.5, … m
+        (20.25 + 0.5 * np.arange(40), 0.0),  # one reported at its bins' centres
+        (20.0 + 0.5 * np.arange(40) + 1e-9, 0.25),  # written to a few decimals
+        (20.25 + 0.5 * np.arange(40) - 1e-9, 0.0),  # just below a bin edge: still 0
+        (np.r_[20.1 + 0.5 * np.arange(10), 30.1 + 0.5 * np.arange(10)], 0.35),  # a gap
+    ],
+)
+def test_bins_centred_on_a_surveys_bins(centres, start):
+    assert bins_centred_on(centres, 0.5) == pytest.approx(start, abs=1e-6)
+
+
+def test_bins_from_a_given_start_keep_a_thin_bin_whole():
+    from cwa.sim.model import ContactOffset
+
+    # a loss of 2 mm in one 0.5 m bin centred at 30 m, none around it
+    x = 20.0 + 0.5 * np.arange(41)
+    loss = ContactOffset(x, np.where(x == 30.0, 2.0, 0.0))
+    run = {
+        "catenary": TINY_CATENARY,
+        "pantograph": TWO_STRIPS,
+        "run_settings": RunSettings(speed_kmh=180.0, output_spacing_m=0.1),
+        "initial_thickness_loss": loss,
+        "simulator": constant_force_simulator,
+    }
+    centred = evolve_wear(evolution=_settings(horizon_months=2.0, bin_start_m=0.25), **run)
+    offset = evolve_wear(evolution=_settings(horizon_months=2.0), **run)
+    assert centred.thickness_mm[0].min() == pytest.approx(10.0)
+    assert centred.position_m[centred.thickness_mm[0].argmin()] == pytest.approx(30.0)
+    # bins starting at 0 m straddle it: two bins of half the loss
+    assert offset.thickness_mm[0].min() == pytest.approx(11.0)
+    with pytest.raises(InputError, match=r"first bin must start in \[0, 0.5\) m"):
+        _settings(bin_start_m=0.5)
 
 
 def test_real_simulation_on_a_tiny_line_wears_the_section():

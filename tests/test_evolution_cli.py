@@ -108,7 +108,39 @@ def test_survey_gives_the_initial_state(tiny, tmp_path, capsys):
     start = profiles[profiles["months"] == 0.0]
     # survey 0 m at the start of the analysed section (20 m); loss = 12 − 11.5 mm
     np.testing.assert_allclose(start["thickness_mm"], 11.5)
-    assert json.loads((out / "summary.json").read_text())["initial_state"]["year"] == 2020
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["initial_state"]["year"] == 2020
+    # and the outputs give the survey's positions beside the model's
+    assert summary["initial_state"]["survey_origin_m"] == 20.0
+    np.testing.assert_allclose(profiles["survey_position_m"], profiles["position_m"] - 20.0)
+    assert start["survey_position_m"].between(0.0, 20.0).all()
+    assert summary["min_thickness_survey_position_m"] == summary["min_thickness_position_m"] - 20
+
+
+def test_a_wire_measured_below_the_threshold_is_named_so_where_the_survey_has_it(
+    tiny, tmp_path, capsys
+):
+    survey = tmp_path / "survey.csv"
+    rows = ["year,position_m,avg_thickness_mm,min_thickness_mm"]
+    rows += [
+        f"2020,{x:.1f},{9.0 if x == 12.0 else 11.5},{8.9 if x == 12.0 else 11.4}"
+        for x in np.arange(0.0, 20.5, 0.5)
+    ]
+    survey.write_text("\n".join(rows) + "\n")
+    out = tmp_path / "evo"
+    argv = ["--config", str(tiny), *ARGS, "--survey", str(survey), "--out", str(out)]
+    code, stdout, err = _run(capsys, argv)
+    assert code == 0, err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["months_to_threshold"] == 0.0
+    # the wear bins are the survey's own: its thin bin at 12 m (the model's 32 m) starts
+    # at 9.0 mm, not averaged with a neighbour half a bin away (10.25 mm)
+    history = pd.read_csv(out / "history.csv")
+    assert history["min_thickness_mm"].iloc[0] == pytest.approx(9.0)
+    assert summary["min_thickness_survey_position_m"] == pytest.approx(12.0)
+    assert summary["min_thickness_position_m"] == pytest.approx(32.0)
+    assert "already reached by the wire as measured" in stdout
+    assert f"at {summary['min_thickness_survey_position_m']:.1f} m of the survey" in stdout
 
 
 def test_height_irregularity_level_is_recorded(tiny, tmp_path, capsys):

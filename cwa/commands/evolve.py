@@ -7,6 +7,12 @@ worn area per pass), Parquet instead with ``--format parquet``; the figures
 ``worn_area.png`` and ``thickness_profiles.png``; and ``summary.json`` (values at
 the end, ``months_to_threshold``, the fitted-range warnings). Results are per contact
 wire. See :mod:`cwa.wear.evolution` for the loop and its conventions.
+
+Started from a survey (``--survey``), the wear bins are the survey's own bins (when they
+have the bin length asked for) and the outputs give the survey's positions beside the
+model's: ``survey_position_m`` in ``profiles``, ``min_thickness_survey_position_m`` and
+``initial_state.survey_origin_m`` (the model position of the survey's 0 m) in
+``summary.json``, and the profile figure drawn against them.
 """
 
 from __future__ import annotations
@@ -17,6 +23,8 @@ import sys
 import time
 import warnings
 from pathlib import Path
+
+import numpy as np
 
 from cwa.commands._case import (
     add_case_arguments,
@@ -109,6 +117,22 @@ def _write_table(df, path: Path, fmt: str) -> None:
         df.to_parquet(path, index=False)
 
 
+def _survey_bins_start(initial, line_length_m: float, bin_length_m: float) -> float:
+    """Where the wear bins start [m] so that they are the survey's own bins.
+
+    ``initial`` is the survey's loss as a contact offset, its end values held out to the
+    line's ends (:func:`cwa.sim.offsets.wear_offset`). Bins of another length than the
+    survey's start at 0 m.
+    """
+    from cwa.wear.evolution import bins_centred_on
+
+    x = initial.position_m
+    x = x[(x > 0.0) & (x < line_length_m)]
+    if x.size < 2 or abs(float(np.median(np.diff(x))) - bin_length_m) > 1e-6:
+        return 0.0
+    return bins_centred_on(x, bin_length_m)
+
+
 def _none_if_nan(value: float) -> float | None:
     return None if not math.isfinite(value) else float(value)
 
@@ -147,17 +171,6 @@ def run(args) -> int:
         wires = catenary.contact_wires
     elif wires < 1:
         raise InputError(f"--contact-wires: must be a whole number >= 1, got {wires}")
-    evolution = EvolutionSettings(
-        speeds=speeds,
-        total_current_a=args.current_a,
-        passes_per_month=monthly,
-        interval_months=args.interval_months,
-        horizon_months=args.months,
-        wires_per_contact=wires,
-        bin_length_m=args.bin_length_m,
-        threshold_mm=args.threshold_mm,
-        stop_at_threshold=not args.continue_after_threshold,
-    )
     initial, year = survey_thickness_loss(
         args.survey,
         args.year,
@@ -169,6 +182,28 @@ def run(args) -> int:
     )
     if initial is not None and args.year is None and not args.quiet:
         print(campaign_note("evolve", "--survey", args.survey, year), file=sys.stderr)
+    # a wire started from a survey is reported in the survey's positions as well, so that
+    # its thin spots are found where the survey has them (REFERENCE.md §5)
+    survey_origin_m = None
+    if initial is not None:
+        survey_origin_m = (
+            catenary.analysed_section_m[0] if args.survey_offset_m is None else args.survey_offset_m
+        )
+    bin_start_m = 0.0
+    if initial is not None:
+        bin_start_m = _survey_bins_start(initial, catenary.length_m, args.bin_length_m)
+    evolution = EvolutionSettings(
+        speeds=speeds,
+        total_current_a=args.current_a,
+        passes_per_month=monthly,
+        interval_months=args.interval_months,
+        horizon_months=args.months,
+        wires_per_contact=wires,
+        bin_length_m=args.bin_length_m,
+        bin_start_m=bin_start_m,
+        threshold_mm=args.threshold_mm,
+        stop_at_threshold=not args.continue_after_threshold,
+    )
     irregularity, irregularity_info = _irregularity(args, catenary)
 
     from cwa.outputs import output_folder
@@ -202,17 +237,21 @@ def run(args) -> int:
         wall_s = time.perf_counter() - start
 
         history = result.history()
-        _write_table(result.profiles(), folder / f"profiles.{args.format}", args.format)
+        profiles = result.profiles()
+        if survey_origin_m is not None:
+            profiles.insert(2, "survey_position_m", profiles["position_m"] - survey_origin_m)
+        _write_table(profiles, folder / f"profiles.{args.format}", args.format)
         _write_table(history, folder / f"history.{args.format}", args.format)
 
         from cwa.report.evolution_figures import evolution_figures
         from cwa.report.figures import save_figures
 
-        save_figures(evolution_figures(result), folder)
+        save_figures(evolution_figures(result, survey_origin_m), folder)
 
         last = history.iloc[-1]
         min_thickness = result.thickness_mm[-1].copy()
         min_thickness[~result.in_section] = math.inf
+        thinnest_m = float(result.position_m[min_thickness.argmin()])
         summary = {
             "catenary": catenary.name,
             "pantograph": pantograph.name,
@@ -226,7 +265,9 @@ def run(args) -> int:
             "end_months": float(last["months"]),
             "passes": float(last["passes"]),
             "initial_state": (
-                {"survey": str(args.survey), "year": year} if initial else "new wire"
+                {"survey": str(args.survey), "year": year, "survey_origin_m": survey_origin_m}
+                if initial
+                else "new wire"
             ),
             "height_irregularity": irregularity_info,
             "worn_area_mm2": {
@@ -238,7 +279,10 @@ def run(args) -> int:
                 "midspan": _none_if_nan(last["thickness_mm_midspan"]),
             },
             "min_thickness_mm": float(last["min_thickness_mm"]),
-            "min_thickness_position_m": float(result.position_m[min_thickness.argmin()]),
+            "min_thickness_position_m": thinnest_m,
+            "min_thickness_survey_position_m": (
+                None if survey_origin_m is None else thinnest_m - survey_origin_m
+            ),
             "threshold_mm": result.threshold_mm,
             "months_to_threshold": result.months_to_threshold,
             "warnings": messages,
@@ -250,13 +294,22 @@ def run(args) -> int:
         return 0  # the warnings and the summary are in summary.json
     mtt = result.months_to_threshold
     n_speeds = len(result.speeds_kmh)
+    if survey_origin_m is None:
+        where = f"at {thinnest_m:.1f} m"
+    else:
+        where = f"at {thinnest_m - survey_origin_m:.1f} m of the survey"
+    if mtt is None:
+        reached = "not reached"
+    elif mtt == 0:
+        reached = "already reached by the wire as measured"
+    else:
+        reached = f"reached after {mtt:.1f} months"
     print(
         f"{catenary.name}, {n_speeds} speed{'' if n_speeds == 1 else 's'} around {speed:g} km/h, "
         f"{args.current_a:g} A, {monthly:g} passes a month, {result.months[-1]:g} months: "
         f"worn area {_mm2(summary['worn_area_mm2']['suspension'])} under suspension, "
-        f"{_mm2(summary['worn_area_mm2']['midspan'])} at midspan; thinnest "
-        f"{summary['min_thickness_mm']:.2f} mm; threshold {result.threshold_mm:g} mm "
-        + ("not reached" if mtt is None else f"reached after {mtt:.1f} months")
-        + f" ({wall_s:.0f} s); results in {args.out}"
+        f"{_mm2(summary['worn_area_mm2']['midspan'])} at midspan; thinnest bin "
+        f"{summary['min_thickness_mm']:.2f} mm (average thickness) {where}; threshold "
+        f"{result.threshold_mm:g} mm {reached} ({wall_s:.0f} s); results in {args.out}"
     )
     return 0

@@ -40,10 +40,19 @@ def worn_area_history(result: EvolutionResult) -> plt.Figure:
     return fig
 
 
-def thickness_profiles(result: EvolutionResult, max_profiles: int = MAX_PROFILES) -> plt.Figure:
-    """Residual thickness along the analysed section at up to ``max_profiles`` states."""
+def thickness_profiles(
+    result: EvolutionResult,
+    max_profiles: int = MAX_PROFILES,
+    survey_origin_m: float | None = None,
+) -> plt.Figure:
+    """Residual thickness along the analysed section at up to ``max_profiles`` states.
+
+    Positions are the model's, or the survey's when ``survey_origin_m`` (the model
+    position of the survey's 0 m [m]) is given: a wire started from a survey is drawn
+    where the survey has it.
+    """
     sel = result.in_section
-    x = result.position_m[sel]
+    x = result.position_m[sel] - (0.0 if survey_origin_m is None else survey_origin_m)
     n = result.months.size
     states = np.unique(np.linspace(0, n - 1, min(max_profiles, n)).round().astype(int))
     colours = plt.cm.viridis(np.linspace(0.0, 0.9, states.size))
@@ -71,16 +80,21 @@ def thickness_profiles(result: EvolutionResult, max_profiles: int = MAX_PROFILES
     if result.thickness_mm[:, sel].min() < result.threshold_mm + 0.5:
         ax.axhline(result.threshold_mm, color="k", lw=0.8, label="threshold")
     ax.set(
-        xlabel="position [m]", ylabel="thickness [mm]", title="Thickness along the analysed section"
+        xlabel="position [m]" if survey_origin_m is None else "survey position [m]",
+        ylabel="thickness [mm]",
+        title="Thickness along the analysed section",
     )
     # beside the axes: inside, it hid the thinnest bins of the later states
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))
     return fig
 
 
-def evolution_figures(result: EvolutionResult) -> dict[str, plt.Figure]:
-    """The evolution figures by file stem: ``worn_area``, ``thickness_profiles``."""
+def evolution_figures(
+    result: EvolutionResult, survey_origin_m: float | None = None
+) -> dict[str, plt.Figure]:
+    """The evolution figures by file stem: ``worn_area``, ``thickness_profiles`` (in the
+    survey's positions when ``survey_origin_m`` [m] is given)."""
     return {
         "worn_area": worn_area_history(result),
-        "thickness_profiles": thickness_profiles(result),
+        "thickness_profiles": thickness_profiles(result, survey_origin_m=survey_origin_m),
     }

@@ -144,6 +144,20 @@ def interval_ends_months(interval_months: float, horizon_months: float) -> np.nd
     return ends
 
 
+def bins_centred_on(position_m: np.ndarray, bin_length_m: float) -> float:
+    """Start [m] of the first of a line's bins when they are centred on ``position_m``.
+
+    ``position_m`` are bin centres [m] of a survey in model positions, one bin length
+    apart (gaps allowed); the value is :attr:`EvolutionSettings.bin_start_m`.
+    """
+    x = np.asarray(position_m, dtype=float)
+    # the phase of each centre less half a bin; rounded so that positions of a grid
+    # written to a few decimals give one phase, not two either side of a bin edge
+    phase = np.round(np.mod(x - 0.5 * bin_length_m, bin_length_m), 6)
+    phase = np.where(phase >= bin_length_m, 0.0, phase)
+    return float(np.median(phase)) if phase.size else 0.0
+
+
 @dataclass(frozen=True)
 class EvolutionSettings:
     """Traffic and stepping of a wear evolution.
@@ -165,6 +179,12 @@ class EvolutionSettings:
         current are shared equally and the results are per wire.
     bin_length_m : float
         Length of the wear bins along the wire [m].
+    bin_start_m : float
+        Model position [m] where the first bin starts, in [0, ``bin_length_m``); the
+        bins follow one another from there to the line's end. A wire taken from a survey
+        keeps its bins when they are the survey's own (:func:`bins_centred_on`): bins
+        half a bin off would average each measured bin with its neighbour and halve a
+        thin spot one bin long before any traffic.
     threshold_mm : float or None
         Replacement threshold of the residual thickness [mm]; by default that of the
         catenary's wire type (:func:`cwa.wire.replacement_threshold_mm`).
@@ -186,6 +206,7 @@ class EvolutionSettings:
     horizon_months: float
     wires_per_contact: int = 1
     bin_length_m: float = DEFAULT_BIN_LENGTH_M
+    bin_start_m: float = 0.0
     threshold_mm: float | None = None
     stop_at_threshold: bool = True
     stop_below_mm: float | None = None
@@ -202,6 +223,11 @@ class EvolutionSettings:
             )
         if not (math.isfinite(self.bin_length_m) and self.bin_length_m > 0):
             raise InputError(f"the bin length must be > 0 m, got {self.bin_length_m:g}")
+        if not (math.isfinite(self.bin_start_m) and 0 <= self.bin_start_m < self.bin_length_m):
+            raise InputError(
+                f"the first bin must start in [0, {self.bin_length_m:g}) m, got "
+                f"{self.bin_start_m:g}"
+            )
         if self.threshold_mm is not None and not (
             math.isfinite(self.threshold_mm) and self.threshold_mm > 0
         ):
@@ -456,7 +482,7 @@ def evolve_wear(
         static_force_n=pantograph.static_force_n / n_strips_total,
     )
 
-    edges = bin_edges_m(0.0, catenary.length_m, evolution.bin_length_m)
+    edges = bin_edges_m(evolution.bin_start_m, catenary.length_m, evolution.bin_length_m)
     position = 0.5 * (edges[:-1] + edges[1:])
     start, stop = catenary.analysed_section_m
     in_section = (position >= start) & (position <= stop)
