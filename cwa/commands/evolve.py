@@ -184,13 +184,11 @@ def run(args) -> int:
         print(campaign_note("evolve", "--survey", args.survey, year), file=sys.stderr)
     # a wire started from a survey is reported in the survey's positions as well, so that
     # its thin spots are found where the survey has them (REFERENCE.md §5)
-    survey_origin_m = None
+    survey_origin_m, bin_start_m = None, 0.0
     if initial is not None:
         survey_origin_m = (
             catenary.analysed_section_m[0] if args.survey_offset_m is None else args.survey_offset_m
         )
-    bin_start_m = 0.0
-    if initial is not None:
         bin_start_m = _survey_bins_start(initial, catenary.length_m, args.bin_length_m)
     evolution = EvolutionSettings(
         speeds=speeds,
