@@ -279,7 +279,8 @@ def run(args) -> int:
             "min_thickness_mm": float(last["min_thickness_mm"]),
             "min_thickness_position_m": thinnest_m,
             "min_thickness_survey_position_m": (
-                None if survey_origin_m is None else thinnest_m - survey_origin_m
+                # to the micrometre: the difference of two model positions carries float noise
+                None if survey_origin_m is None else round(thinnest_m - survey_origin_m, 6)
             ),
             "threshold_mm": result.threshold_mm,
             "months_to_threshold": result.months_to_threshold,
