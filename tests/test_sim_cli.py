@@ -202,6 +202,9 @@ def test_wear_survey_is_held_beyond_its_ends(tiny, tmp_path, capsys):
     )
     assert _run(capsys, [*args, "--out", str(plain)])[0] == 0
     a, b = pd.read_csv(worn), pd.read_csv(plain)
+    # the worn run gives the survey's positions too: its 0 m is the section's start (20 m)
+    np.testing.assert_allclose(a["survey_position_m"], a["position_m"] - 20.0)
+    assert "survey_position_m" not in b.columns
 
     catenary, _ = read_case_toml(tiny)
     pantograph = get_preset("en50318-2002").pantograph
@@ -333,7 +336,8 @@ def test_wear_without_year_takes_the_latest_campaign(tiny, tmp_path, capsys):
         code, out, err = _run(capsys, [*args, *extra, "--out", str(forces[label]), "--json"])
         assert code == 0, err
         year = int(extra[1]) if extra else 2021
-        assert json.loads(out)["wear"] == {"survey": str(survey), "year": year}
+        wear = {"survey": str(survey), "year": year, "survey_origin_m": 20.0}
+        assert json.loads(out)["wear"] == wear
         assert (f"--wear {survey}: campaign 2021, the latest" in err) == (not extra)
     default, latest, first = (pd.read_csv(forces[k])["contact_force_n"] for k in forces)
     np.testing.assert_array_equal(default, latest)

@@ -129,6 +129,13 @@ def run(args) -> int:
     )
     if wear is not None and args.year is None:
         print(campaign_note("simulate", "--wear", args.wear, year), file=sys.stderr)
+    # with a survey's wear, the forces are also given in the survey's positions, so that
+    # they can be laid over it (REFERENCE.md §5: its 0 m at the analysed section's start)
+    origin_m = None
+    if wear is not None:
+        origin_m = (
+            catenary.analysed_section_m[0] if args.survey_offset_m is None else args.survey_offset_m
+        )
     irregularity = read_height_irregularity(args.height_irregularity, catenary)
 
     from cwa.sim.run import simulate
@@ -148,7 +155,9 @@ def run(args) -> int:
         "pantograph": pantograph.name,
         "speed_kmh": settings.speed_kmh,
         "analysed_section_m": list(catenary.analysed_section_m),
-        "wear": None if wear is None else {"survey": str(args.wear), "year": year},
+        "wear": None
+        if wear is None
+        else {"survey": str(args.wear), "year": year, "survey_origin_m": origin_m},
         **per_pan[0],
         "timing": result.timing,
         "solver": result.solver,
@@ -156,7 +165,10 @@ def run(args) -> int:
     if result.n_pantographs > 1:
         summary["pantographs"] = per_pan
     if args.out is not None:
-        _write_table(result.forces(), args.out)
+        forces = result.forces()
+        if origin_m is not None:
+            forces.insert(1, "survey_position_m", forces["position_m"] - origin_m)
+        _write_table(forces, args.out)
     if args.json:
         json.dump(summary, sys.stdout, indent=1)
         sys.stdout.write("\n")
