@@ -13,7 +13,7 @@ from cwa.analysis.spectrum import STRUCTURE_WORDS, structure_lengths_m
 from cwa.compare.locations import StructurePositions
 from cwa.compare.residuals import white_noise_psd_mm2_m
 from cwa.compare.run import Comparison
-from cwa.report.figures import A4_WIDTH_IN, plt
+from cwa.report.figures import A4_WIDTH_IN, plt, subplots
 
 
 def residual_along_line(comparison: Comparison, structure: StructurePositions) -> plt.Figure:
@@ -22,7 +22,7 @@ def residual_along_line(comparison: Comparison, structure: StructurePositions) -
     Significant failure segments are shaded; the band is ± the noise floor.
     """
     x = comparison.position_m
-    fig, ax = plt.subplots(figsize=(A4_WIDTH_IN, 3.2), constrained_layout=True)
+    fig, ax = subplots(figsize=(A4_WIDTH_IN, 3.2), constrained_layout=True)
     lo, hi = x.min(), x.max()
 
     def within(points):
@@ -64,7 +64,7 @@ def error_ladder_plot(comparison: Comparison) -> plt.Figure:
     labels = [" + ".join(rungs[0].effects)] + [f"+ {r.added}" for r in rungs[1:]]
     rmse = np.array([r.result.scores.rmse_mm for r in rungs])
     se = np.array([r.result.rmse_se_mm for r in rungs])
-    fig, ax = plt.subplots(figsize=(A4_WIDTH_IN, 3.4), constrained_layout=True)
+    fig, ax = subplots(figsize=(A4_WIDTH_IN, 3.4), constrained_layout=True)
     steps = np.arange(len(rungs))
     ax.errorbar(steps, rmse, yerr=2 * se, fmt="o-", color="k", capsize=3, label="model (± 2 SE)")
     first = len(rungs) + 0.5
@@ -96,7 +96,7 @@ def candidate_evidence(comparison: Comparison, n_candidates: int = 3) -> plt.Fig
     """
     x = comparison.position_m
     shown = comparison.candidates[:n_candidates]
-    fig, axes = plt.subplots(
+    fig, axes = subplots(
         max(len(shown), 1),
         1,
         figsize=(A4_WIDTH_IN, 1.6 + 1.4 * max(len(shown), 1)),
@@ -137,7 +137,7 @@ def residual_spectrum_plot(comparison: Comparison, structure: StructurePositions
     (:func:`cwa.compare.residuals.white_noise_psd_mm2_m`): residual power well above it
     at a structural length is what the model misses there.
     """
-    fig, ax = plt.subplots(figsize=(A4_WIDTH_IN, 3.0), constrained_layout=True)
+    fig, ax = subplots(figsize=(A4_WIDTH_IN, 3.0), constrained_layout=True)
     found = comparison.spectrum
     if found is None:
         ax.text(0.5, 0.5, "no residual spectrum (see the notes)", ha="center")
@@ -194,7 +194,7 @@ def binarisation_plot(comparison: Comparison) -> plt.Figure:
     the force simulated on the earlier campaign's wire reaches mean + 3σ (eq. 15).
     """
     pairs = list(zip(comparison.year_pairs, comparison.overlap, strict=True))
-    fig, axes = plt.subplots(
+    fig, axes = subplots(
         len(pairs),
         1,
         figsize=(A4_WIDTH_IN, 1.0 + 1.5 * len(pairs)),

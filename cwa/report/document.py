@@ -13,7 +13,6 @@ import math
 from dataclasses import dataclass, field
 
 from cwa.analyze import SeriesFindings
-from cwa.report import figures as fig_mod
 
 DASH = "–"
 
@@ -86,9 +85,10 @@ class Report:
         return [b for s in self.sections for b in s.blocks if isinstance(b, FigureBlock)]
 
     def close(self) -> None:
-        """Release the matplotlib figures."""
+        """Release what the figures draw (they are not held by pyplot, see
+        :func:`cwa.report.figures.subplots`, and go with the report)."""
         for block in self.figures():
-            fig_mod.plt.close(block.figure)
+            block.figure.clear()
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from cwa.report.figures import A4_WIDTH_IN, plt
+from cwa.report.figures import A4_WIDTH_IN, plt, subplots
 from cwa.wear.evolution import EvolutionResult
 
 MAX_PROFILES = 7
@@ -19,9 +19,7 @@ _COLOURS = {"suspension": "#c0392b", "midspan": "#2471a3"}
 def worn_area_history(result: EvolutionResult) -> plt.Figure:
     """Worn area and thickness under suspension and at midspan against time."""
     h = result.history()
-    fig, (ax_area, ax_thick) = plt.subplots(
-        1, 2, figsize=(A4_WIDTH_IN, 3.0), constrained_layout=True
-    )
+    fig, (ax_area, ax_thick) = subplots(1, 2, figsize=(A4_WIDTH_IN, 3.0), constrained_layout=True)
     for where, colour in _COLOURS.items():
         label = "under suspension" if where == "suspension" else "at midspan"
         ax_area.plot(
@@ -56,7 +54,7 @@ def thickness_profiles(
     n = result.months.size
     states = np.unique(np.linspace(0, n - 1, min(max_profiles, n)).round().astype(int))
     colours = plt.cm.viridis(np.linspace(0.0, 0.9, states.size))
-    fig, ax = plt.subplots(figsize=(A4_WIDTH_IN, 3.0), constrained_layout=True)
+    fig, ax = subplots(figsize=(A4_WIDTH_IN, 3.0), constrained_layout=True)
     for where, shade in (("support", "#f5b7b1"), ("midspan", "#aed6f1")):
         ax.fill_between(
             x,

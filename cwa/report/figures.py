@@ -17,6 +17,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.colors import LogNorm  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
 
 from cwa.analyze import SeriesFindings  # noqa: E402
 
@@ -26,6 +27,22 @@ MAX_POINTS = 3000
 MAX_IMAGE_COLUMNS = 800
 KIND_LABEL = {"avg": "average thickness", "min": "minimum thickness"}
 ACTION_COLOUR = {"replace_now": "#c0392b", "plan": "#e67e22", "monitor": "#7f8c8d"}
+
+
+def subplots(nrows: int = 1, ncols: int = 1, **kwargs):
+    """A figure and its axes, as :func:`matplotlib.pyplot.subplots` makes them, but not
+    held by pyplot.
+
+    A report holds every figure until its HTML and PDF are written (six series of a
+    dozen figures by default); pyplot would keep each until closed by hand and warn from
+    the twenty-first. These are freed with the report. ``figsize``, ``dpi`` and
+    ``constrained_layout`` go to the figure, the rest to its subplots.
+    """
+    figure_kw = {k: kwargs.pop(k) for k in ("figsize", "dpi") if k in kwargs}
+    if kwargs.pop("constrained_layout", False):
+        figure_kw["layout"] = "constrained"
+    fig = Figure(**figure_kw)
+    return fig, fig.subplots(nrows, ncols, **kwargs)
 
 
 def envelope(x: np.ndarray, y: np.ndarray, max_points: int = MAX_POINTS):
@@ -65,7 +82,7 @@ def thickness_profiles(f: SeriesFindings) -> plt.Figure:
     """Thickness along the wire per campaign (rows) for each kind (columns)."""
     a = f.aligned
     n = a.years.size
-    fig, axes = plt.subplots(
+    fig, axes = subplots(
         n,
         len(f.kinds),
         figsize=(A4_WIDTH_IN, 1.3 + 1.1 * n),
@@ -112,9 +129,7 @@ def thickness_profiles(f: SeriesFindings) -> plt.Figure:
 def box_plots(f: SeriesFindings) -> plt.Figure:
     """Box plots of each kind per campaign (seed Fig. 2), whiskers at 1.5 IQR."""
     a = f.aligned
-    fig, axes = plt.subplots(
-        1, len(f.kinds), figsize=(A4_WIDTH_IN, 3.0), sharey=True, squeeze=False
-    )
+    fig, axes = subplots(1, len(f.kinds), figsize=(A4_WIDTH_IN, 3.0), sharey=True, squeeze=False)
     for ax, kind in zip(axes[0], f.kinds, strict=True):
         values = a.thickness(kind)
         data = [v[np.isfinite(v)] for v in values]
@@ -132,9 +147,7 @@ def box_plots(f: SeriesFindings) -> plt.Figure:
 
 def naic_curves(f: SeriesFindings) -> plt.Figure:
     """Normalised AIC against AR order per campaign (seed Fig. 3), chosen order marked."""
-    fig, axes = plt.subplots(
-        1, len(f.kinds), figsize=(A4_WIDTH_IN, 2.8), sharey=True, squeeze=False
-    )
+    fig, axes = subplots(1, len(f.kinds), figsize=(A4_WIDTH_IN, 2.8), sharey=True, squeeze=False)
     for ax, kind in zip(axes[0], f.kinds, strict=True):
         for k, s in enumerate(x for x in f.spectra if x.kind == kind):
             ax.plot(
@@ -208,9 +221,7 @@ def _label_peaks(ax, placed, max_frequency_per_m: float) -> None:
 
 def spectra(f: SeriesFindings) -> plt.Figure:
     """AR PSDs per campaign with labelled peaks, Welch of the latest campaign dashed."""
-    fig, axes = plt.subplots(
-        1, len(f.kinds), figsize=(A4_WIDTH_IN, 3.2), sharey=True, squeeze=False
-    )
+    fig, axes = subplots(1, len(f.kinds), figsize=(A4_WIDTH_IN, 3.2), sharey=True, squeeze=False)
     labels = []
     for ax, kind in zip(axes[0], f.kinds, strict=True):
         items = [x for x in f.spectra if x.kind == kind]
@@ -258,7 +269,7 @@ def scalograms(f: SeriesFindings, kind: str) -> plt.Figure:
         (y, f.scalograms[(int(y), kind)]) for y in f.aligned.years if (int(y), kind) in f.scalograms
     ]
     n = max(len(items), 1)
-    fig, axes = plt.subplots(n, 1, figsize=(A4_WIDTH_IN, 1.0 + 1.5 * n), sharex=True, squeeze=False)
+    fig, axes = subplots(n, 1, figsize=(A4_WIDTH_IN, 1.0 + 1.5 * n), sharex=True, squeeze=False)
     vmax = max((float(np.nanmax(s.power_mm2)) for _, s in items), default=1.0)
     norm = LogNorm(vmin=vmax * 1e-4, vmax=vmax)
     for ax, (year, s) in zip(axes[:, 0], items, strict=False):
@@ -349,6 +360,5 @@ def save_figures(figs: dict[str, plt.Figure], folder, prefix: str = "", dpi: int
     for stem, fig in figs.items():
         name = f"{prefix}{stem}.png"
         fig.savefig(folder / name, dpi=dpi)
-        plt.close(fig)
         names.append(name)
     return names

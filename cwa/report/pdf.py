@@ -14,9 +14,10 @@ from pathlib import Path
 
 import matplotlib
 from matplotlib.backends.backend_pdf import PdfPages
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 
 from cwa.report.document import FigureBlock, Paragraph, Report, Table
-from cwa.report.figures import plt
 
 A4_IN = (8.27, 11.69)
 MARGIN_IN = 0.6
@@ -41,7 +42,8 @@ class _TextPages:
 
     def new_page(self) -> None:
         self.finish_page()
-        self.fig = plt.figure(figsize=A4_IN)
+        # not held by pyplot: the page is done with once saved
+        self.fig = Figure(figsize=A4_IN)
         self.page += 1
         self.y = A4_IN[1] - MARGIN_IN
 
@@ -56,7 +58,6 @@ class _TextPages:
             color="0.4",
         )
         self.pdf.savefig(self.fig)
-        plt.close(self.fig)
         self.fig = None
 
     def _room(self, height_in: float) -> None:
@@ -124,7 +125,7 @@ class _TextPages:
                 self._put(x, "\n".join(lines), size, weight="bold", linespacing=1.1)
             self.y -= row_h * n_head + 0.02
             self.fig.add_artist(
-                plt.Line2D(
+                Line2D(
                     [MARGIN_IN / A4_IN[0], (MARGIN_IN + sum(widths) * char_in) / A4_IN[0]],
                     [self.y / A4_IN[1]] * 2,
                     lw=0.5,

@@ -16,7 +16,15 @@ import numpy as np
 
 from cwa.analysis.irregularities import Irregularity
 from cwa.analyze import SeriesFindings
-from cwa.report.figures import A4_WIDTH_IN, ACTION_COLOUR, KIND_LABEL, envelope, plt, series_title
+from cwa.report.figures import (
+    A4_WIDTH_IN,
+    ACTION_COLOUR,
+    KIND_LABEL,
+    envelope,
+    plt,
+    series_title,
+    subplots,
+)
 
 #: Half width of the window drawn around an irregularity [m].
 IRREGULARITY_HALF_WINDOW_M = 8.0
@@ -42,7 +50,7 @@ def profile_comparison(f: SeriesFindings) -> plt.Figure:
     """
     a = f.aligned
     colours = _year_colours(a.years.size)
-    fig, axes = plt.subplots(
+    fig, axes = subplots(
         len(f.kinds), 1, figsize=(A4_WIDTH_IN, 1.0 + 2.0 * len(f.kinds)), sharex=True, squeeze=False
     )
     for ax, kind in zip(axes[:, 0], f.kinds, strict=True):
@@ -94,7 +102,7 @@ def wear_trends(f: SeriesFindings, planning_horizon_years: float) -> plt.Figure:
     Lines: the fitted trends, extended ``planning_horizon_years`` beyond the latest
     campaign.
     """
-    fig, axes = plt.subplots(1, 2, figsize=(A4_WIDTH_IN, 2.9), squeeze=False)
+    fig, axes = subplots(1, 2, figsize=(A4_WIDTH_IN, 2.9), squeeze=False)
     years = f.aligned.epoch_years
     future = np.array([years[0], years[-1] + planning_horizon_years])
     panels = (
@@ -149,7 +157,7 @@ def band_power_trend(
     power_by_band_mm2 : dict
         Band name -> power per campaign [mm²] (the PSD integrated over the band).
     """
-    fig, ax = plt.subplots(figsize=(A4_WIDTH_IN, 2.6))
+    fig, ax = subplots(figsize=(A4_WIDTH_IN, 2.6))
     markers = "osd^v<>"
     for k, (name, powers) in enumerate(power_by_band_mm2.items()):
         ax.semilogy(years, powers, marker=markers[k % len(markers)], ms=4, lw=0.9, label=name)
@@ -193,7 +201,7 @@ def irregularity_multiples(
     colours = _year_colours(a.years.size)
     ncols = MULTIPLES_COLUMNS
     nrows = max(1, -(-len(irregularities) // ncols))
-    fig, axes = plt.subplots(nrows, ncols, figsize=(A4_WIDTH_IN, 0.6 + 1.75 * nrows), squeeze=False)
+    fig, axes = subplots(nrows, ncols, figsize=(A4_WIDTH_IN, 0.6 + 1.75 * nrows), squeeze=False)
     for ax in axes.flat[len(irregularities) :]:
         ax.set_visible(False)
     for ax, irr, label in zip(axes.flat, irregularities, labels, strict=False):
