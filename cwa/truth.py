@@ -49,7 +49,7 @@ from cwa.compare.catalogue import select_effects
 from cwa.compare.effects import WearTermEffect, builtin_effects
 from cwa.errors import InputError
 from cwa.sim.assembly import build_mesh
-from cwa.sim.model import Catenary, ContactOffset, RunSettings, point_masses
+from cwa.sim.model import Catenary, ContactOffset, RunSettings, changed_line, point_masses
 from cwa.sim.results import SimulationResult
 from cwa.sim.run import simulate
 from cwa.sim.statics import find_shape
@@ -281,23 +281,13 @@ def truth_catenary(catenary: Catenary, truth: TruthSettings, run_settings: RunSe
                 f"a truth point mass at {x_m:g} m lies outside the survey's 0–"
                 f"{stop_m - start_m:g} m"
             )
-    if truth.point_masses:
-        catenary = dataclasses.replace(
-            catenary,
-            cw_point_masses=catenary.cw_point_masses
-            + tuple((start_m + x_m, m) for x_m, m in truth.point_masses),
-            sources=catenary.sources,
-        )
-    if truth.steady_arm_mass_kg > 0:
-        catenary = dataclasses.replace(
-            catenary,
-            steady_arm_mass_kg=catenary.steady_arm_mass_kg + truth.steady_arm_mass_kg,
-            sources=catenary.sources,
-        )
+    catenary = changed_line(
+        catenary,
+        tuple((start_m + x_m, m) for x_m, m in truth.point_masses),
+        truth.steady_arm_mass_kg,
+        truth.presag_m,
+    )
     if truth.presag_m is not None:
-        catenary = dataclasses.replace(
-            catenary, max_presag_m=truth.presag_m, sources=catenary.sources
-        )
         # checked before any simulation, in the words of the truth's setting
         mesh = build_mesh(
             catenary,

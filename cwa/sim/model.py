@@ -9,7 +9,7 @@ matrices and results. Every constructor checks its values and raises
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -211,6 +211,39 @@ class Catenary:
     def cw_wave_speed_m_per_s(self) -> float:
         """Transverse wave speed of the contact wire √(T/ρA) [m/s]."""
         return math.sqrt(self.cw_tension_n / self.cw_mass_kg_per_m)
+
+
+def changed_line(
+    catenary: Catenary,
+    added_cw_masses: tuple[tuple[float, float], ...] = (),
+    added_steady_arm_mass_kg: float = 0.0,
+    presag_m: float | None = None,
+) -> Catenary:
+    """The line with masses added on its contact wire and at every steady arm, and its
+    contact wire hung with another pre-sag.
+
+    Parameters
+    ----------
+    catenary : the line.
+    added_cw_masses : (model position [m], mass [kg]) pairs added to its point masses.
+    added_steady_arm_mass_kg : mass added to every steady arm's [kg].
+    presag_m : pre-sag at midspan [m] in place of the line's; None keeps it.
+    """
+    if added_cw_masses:
+        catenary = replace(
+            catenary,
+            cw_point_masses=catenary.cw_point_masses + tuple(added_cw_masses),
+            sources=catenary.sources,
+        )
+    if added_steady_arm_mass_kg > 0:
+        catenary = replace(
+            catenary,
+            steady_arm_mass_kg=catenary.steady_arm_mass_kg + added_steady_arm_mass_kg,
+            sources=catenary.sources,
+        )
+    if presag_m is not None:
+        catenary = replace(catenary, max_presag_m=presag_m, sources=catenary.sources)
+    return catenary
 
 
 @dataclass(frozen=True)

@@ -30,7 +30,7 @@ from cwa.sim.assembly import (
     wave_speed_check,
 )
 from cwa.sim.checks import check_contact_resolved, check_run_size
-from cwa.sim.model import Catenary, ContactOffset, Pantograph, RunSettings
+from cwa.sim.model import Catenary, ContactOffset, Pantograph, RunSettings, changed_line
 from cwa.sim.results import SimulationResult
 from cwa.sim.statics import StaticState, find_shape
 
@@ -377,22 +377,9 @@ def simulate(
     check_run_size(catenary, settings)
     check_contact_resolved(pantograph, settings)
     offsets = [o for o in (wear_offset, height_irregularity) if o is not None]
-    if settings.added_cw_masses:
-        catenary = dataclasses.replace(
-            catenary,
-            cw_point_masses=catenary.cw_point_masses + settings.added_cw_masses,
-            sources=catenary.sources,
-        )
-    if settings.added_steady_arm_mass_kg > 0:
-        catenary = dataclasses.replace(
-            catenary,
-            steady_arm_mass_kg=catenary.steady_arm_mass_kg + settings.added_steady_arm_mass_kg,
-            sources=catenary.sources,
-        )
-    if settings.presag_m is not None:
-        catenary = dataclasses.replace(
-            catenary, max_presag_m=settings.presag_m, sources=catenary.sources
-        )
+    catenary = changed_line(
+        catenary, settings.added_cw_masses, settings.added_steady_arm_mass_kg, settings.presag_m
+    )
     if settings.reverse:
         if not catenary.is_mirror_symmetric:
             raise InputError(
