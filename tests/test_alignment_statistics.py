@@ -14,14 +14,17 @@ from cwa.analysis.alignment import (
     GIVEN_DISTANCE_M_PER_MM,
     GIVEN_MISMATCH_MARGIN,
     align_survey,
+    compared_length_m,
     texture_rms_mm,
 )
 from cwa.analysis.alignment_notes import (
     LOW_CORRELATION,
     NEAR_FLAT_MM,
+    SHORT_STRETCH_M,
     alignment_notes,
     doubtful_years,
 )
+from cwa.analysis.correlation import correlation_at_zero_lag, correlation_by_lag
 from cwa.analysis.grid import resample_to_grid
 from cwa.analysis.statistics import box_statistics, trend, yearly_statistics
 from cwa.errors import InputError
@@ -175,6 +178,80 @@ def test_a_campaign_unrelated_to_the_reference_is_doubtful():
     assert note.startswith("alignment of 2023") and "doubtful" in note
     # the campaigns of the wire itself correlate far above the limit
     assert min(series.correlation[y] for y in (2022, 2024)) > 2 * LOW_CORRELATION
+
+
+def _2023_cut(keep, rolled_m: float = 0.0):
+    """The example survey (seed 1) with its 2023 campaign kept where ``keep(position_m)``,
+    its profile first rolled by ``rolled_m`` along the line (another stretch's texture)."""
+    df, truth = make_example_survey(seed=1)
+    other = df["year"] == 2023
+    bins = int(round(rolled_m / 0.5))
+    for column in ("avg_thickness_mm", "min_thickness_mm"):
+        df.loc[other, column] = np.roll(df.loc[other, column].to_numpy(), bins)
+    df = df[~other | keep(df["position_m"])]
+    return align_survey(_tidy(df))[0], truth
+
+
+@pytest.mark.parametrize("half", ["first", "second"])
+def test_a_campaign_of_half_the_line_lies_right_and_is_not_doubtful(half):
+    # The correlation counts the reference's texture where the campaign measured (and the
+    # offsets searched about it), not over the whole line: by the whole reference, the
+    # quieter second half of this survey correlated 0.27 at its right offset, and was
+    # named doubtful as if it came from another stretch.
+    series, truth = _2023_cut((lambda x: x < 300.0) if half == "first" else (lambda x: x >= 300.0))
+    assert series.shift_m[2023] == pytest.approx(truth.shift_m[2023], abs=0.25)
+    assert series.correlation[2023] > 1.5 * LOW_CORRELATION
+    assert doubtful_years(series) == [] and alignment_notes(series) == []
+
+
+def test_half_a_campaign_of_another_stretch_is_doubtful():
+    # The same half with the texture of 300 m further on: nothing in it matches.
+    series, _ = _2023_cut(lambda x: x >= 300.0, rolled_m=300.0)
+    assert series.correlation[2023] < LOW_CORRELATION
+    assert doubtful_years(series) == [2023]
+    (note,) = alignment_notes(series)
+    assert "correlates only" in note and "doubtful" in note
+
+
+def test_a_campaign_of_a_few_metres_is_named_too_short_to_place():
+    # 10.5 m of one campaign, searched ±10 m: stretches elsewhere correlate about as
+    # well as its own, so whatever is found is a guess (here 0.59 at -6.3 m, 5 m off).
+    series, _ = _2023_cut(lambda x: x >= 589.75)
+    assert compared_length_m(series, 2023) < SHORT_STRETCH_M
+    assert doubtful_years(series) == [2023]
+    (note,) = alignment_notes(series)
+    assert note.startswith("alignment of 2023: it shares only") and "is a guess" in note
+
+
+def test_the_correlation_of_part_of_the_line_never_passes_one():
+    # Cauchy–Schwarz over the stretch normalised: searched over a quarter of the line,
+    # the reference's own part peaks where it lies and at no lag above 1. As it lies it
+    # correlates nearly 1: within half the 15 m running median of its ends, the median
+    # removed sees the part's edge, not the line beyond, so its texture there differs
+    # (0.94 on the last 50 m of this line, 0.999 on the first 20 m, whose edge is the
+    # line's own).
+    df, _ = make_example_survey(seed=2, shifts_m=(0.0, 0.0, 0.0, 0.0))
+    ref = df[df["year"] == 2021]["avg_thickness_mm"].to_numpy()
+    for lo, hi in ((0, 40), (500, 700), (1100, 1200)):
+        part = np.full_like(ref, np.nan)
+        part[lo:hi] = ref[lo:hi]
+        assert 0.9 < correlation_at_zero_lag(ref, part, 0.5) <= 1.0
+        lags, curve = correlation_by_lag(ref, part, 0.5, np.inf)
+        assert lags[np.argmax(curve)] == 0 and curve.max() <= 1.0
+
+
+def test_a_campaign_off_the_reference_stretch_is_refused_with_the_offset_to_give():
+    df, _ = make_example_survey(seed=1)
+    df.loc[df["year"] == 2023, "position_m"] += 5000.0  # counted from another origin
+    with pytest.raises(InputError, match=r"2023 campaign lies at 50\d\d\.\d to .* shares no bin"):
+        align_survey(_tidy(df))
+    try:
+        align_survey(_tidy(df))
+    except InputError as exc:
+        offset = float(str(exc).split("--campaign-offset 2023:")[1].rstrip(")"))
+    # given, it brings the campaign back onto the line (its own GPS error of -1.3 m left)
+    shifted = align_survey(_tidy(df), known_shift_m={2023: offset})[0]
+    assert compared_length_m(shifted, 2023) > 590.0
 
 
 def test_a_nearly_flat_campaign_is_not_estimated_rather_than_doubtful():

@@ -183,6 +183,10 @@ BAD_FILES = {
     "empty.csv": "",
     "header.csv": "year,position_m,avg_thickness_mm\n",
     "onebin.csv": "year,position_m,avg_thickness_mm\n2020,0,11\n",
+    # a campaign counted from another origin: no bin in common with the reference
+    "elsewhere.csv": (
+        "year,position_m,avg_thickness_mm\n2020,0,11\n2020,0.5,11\n2021,900,11\n2021,900.5,11\n"
+    ),
 }
 
 

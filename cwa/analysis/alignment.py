@@ -191,6 +191,23 @@ def texture_rms_mm(series: AlignedSeries, year: int) -> float:
     return float(np.sqrt(np.mean(texture[ok] ** 2)))
 
 
+def compared_length_m(series: AlignedSeries, year: int) -> float:
+    """Length [m] of the stretch a campaign shares with the reference campaign on the
+    grid: from the later of their first measured bins to the earlier of their last
+    (gaps inside included); 0 where they share none."""
+
+    def extent(y):
+        i = int(np.flatnonzero(series.years == y)[0])
+        ok = np.isfinite(series.avg_thickness_mm[i]) | np.isfinite(series.min_thickness_mm[i])
+        bins = np.flatnonzero(ok)
+        return (int(bins[0]), int(bins[-1])) if bins.size else (1, 0)
+
+    lo_a, hi_a = extent(year)
+    lo_b, hi_b = extent(series.reference_year)
+    bins = min(hi_a, hi_b) - max(lo_a, lo_b) + 1
+    return max(bins, 0) * series.sampling_interval_m
+
+
 def align_series(
     positions_by_year: dict[int, np.ndarray],
     avg_by_year: dict[int, np.ndarray],
@@ -321,7 +338,18 @@ def align_series(
             elif not _flat(prof):
                 given_estimate[y] = estimate
             continue
-        prof, _ = resample_to_grid(pos, profile(y), min_by_year[y], ref_grid, dx)
+        prof, prof_min = resample_to_grid(pos, profile(y), min_by_year[y], ref_grid, dx)
+        if not (np.isfinite(prof).any() or np.isfinite(prof_min).any()):
+            # Off the reference's stretch: nothing to align on, nor any loss to measure.
+            where = f"section {section!r}, wire {wire!r}: "
+            where = "" if (section, wire) == ("all", "1") else where
+            raise InputError(
+                f"{where}the {y} campaign lies at {pos.min():.1f} to {pos.max():.1f} m and "
+                f"shares no bin with the reference campaign {ref_year} ({ref_pos.min():.1f} "
+                f"to {ref_pos.max():.1f} m); expected campaigns of one stretch (if its "
+                "positions count from another origin, give the metres to add, e.g. "
+                f"--campaign-offset {y}:{ref_pos.min() - pos.min():g})"
+            )
         if _flat(prof):
             flat.append(y)
         lags, curve = correlation_by_lag(ref_profile, prof, dx, max_shift_m)

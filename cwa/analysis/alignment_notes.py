@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 
-from cwa.analysis.alignment import EDGE_M, AlignedSeries, texture_rms_mm
+from cwa.analysis.alignment import EDGE_M, AlignedSeries, compared_length_m, texture_rms_mm
 
 #: Below this correlation at the offset used, a campaign's offset is reported as
 #: doubtful: campaigns of one wire correlate 0.72–0.98 on the trial surveys and
@@ -24,6 +24,24 @@ LOW_CORRELATION = 0.3
 #: example survey 0.12–0.15 mm. Where it also correlates below LOW_CORRELATION its offset
 #: is a guess, but one that hardly matters, as a flat campaign's does not.
 NEAR_FLAT_MM = 0.05
+#: A campaign that shares less than this [m] with the reference campaign, where the
+#: reference covers more, is too short to place: the offsets searched reach past a
+#: quarter of it (the limit the search of a whole short stretch keeps to, README), and
+#: other stretches correlate about as well as its own: on 20 and 50 m cut from six
+#: example surveys (±10 m searched) the right campaign correlated 0.42 and 0.48 at the
+#: median, campaigns of elsewhere on the line 0.49 and 0.56 at their 95th percentile.
+SHORT_STRETCH_M = 40.0
+
+
+def _too_short(series: AlignedSeries, year: int) -> bool:
+    length_m = compared_length_m(series, year)
+    reference_m = compared_length_m(series, series.reference_year)
+    # a whole short stretch loses at most the offset searched at either end
+    return length_m < SHORT_STRETCH_M and length_m < reference_m - 2.0 * series.max_shift_m
+
+
+def _is_low(series: AlignedSeries, year: int) -> bool:
+    return series.correlation[year] < LOW_CORRELATION or _too_short(series, year)
 
 
 def doubtful_years(series: AlignedSeries) -> list[int]:
@@ -35,8 +53,11 @@ def doubtful_years(series: AlignedSeries) -> list[int]:
     unplaced = set(series.flat_years) - {series.reference_year}
     low = {
         y
-        for y, peak in series.correlation.items()
-        if peak < LOW_CORRELATION and y not in series.given_years and y not in unplaced
+        for y in series.correlation
+        if y != series.reference_year
+        and y not in series.given_years
+        and y not in unplaced
+        and _is_low(series, y)
     }
     low -= set(_nearly_flat(series, low))
     named = set(series.far_match) | set(series.mirror_match) | set(series.given_mismatch)
@@ -117,8 +138,11 @@ def alignment_notes(series: AlignedSeries) -> list[str]:
             named.add(year)
     low = [
         y
-        for y, peak in series.correlation.items()
-        if peak < LOW_CORRELATION and y not in series.given_years and y not in named
+        for y in series.correlation
+        if y != series.reference_year
+        and y not in series.given_years
+        and y not in named
+        and _is_low(series, y)
     ]
     for year in _nearly_flat(series, set(low) - set(series.flat_years)):
         notes.append(
@@ -153,11 +177,22 @@ def alignment_notes(series: AlignedSeries) -> list[str]:
         named.add(year)
     for year in doubtful:
         if year not in named:
-            peak = series.correlation[year]
-            notes.append(
-                f"alignment of {year}: its texture correlates only {peak:.2f} with the "
-                f"{series.reference_year} campaign's at the {series.shift_m[year]:+.2f} m "
-                "found, so that offset is doubtful (was the wire replaced, or do the "
-                "positions come from another stretch?)"
-            )
+            notes.append(_low_note(series, year))
     return notes
+
+
+def _low_note(series: AlignedSeries, year: int) -> str:
+    peak, ref = series.correlation[year], series.reference_year
+    if _too_short(series, year):
+        return (
+            f"alignment of {year}: it shares only {compared_length_m(series, year):g} m with "
+            f"the {ref} campaign, too short (under {SHORT_STRETCH_M:g} m) for its texture to "
+            f"place it, so the {series.shift_m[year]:+.2f} m found (correlation {peak:.2f}) "
+            "is a guess, and its losses and irregularities are wrong if it is: give "
+            "--campaign-offset if it is known"
+        )
+    return (
+        f"alignment of {year}: its texture correlates only {peak:.2f} with the {ref} "
+        f"campaign's at the {series.shift_m[year]:+.2f} m found, so that offset is doubtful "
+        "(was the wire replaced, or do the positions come from another stretch?)"
+    )

@@ -30,16 +30,38 @@ def detrended(values: np.ndarray, sampling_interval_m: float) -> np.ndarray:
     return out
 
 
+def _reference_energy(ref: np.ndarray, other_mm: np.ndarray, reach_bins: int) -> float:
+    """Sum of squares of the detrended reference over the stretch ``other_mm`` measured
+    (its first to its last bin with a value, gaps inside included), widened by
+    ``reach_bins`` either side and cut to the grid.
+
+    A campaign that measured part of the line is compared with the reference's texture
+    where it can lie, not with all of it: normalised by the whole reference, a campaign
+    of the quieter half of the example survey that lies right correlated 0.27 (0.81 for
+    the other half). Widened by the lags searched, the stretch holds every lag's overlap,
+    so no lag correlates above 1, and a campaign that spans the grid but for the ends its
+    offset leaves bare is normalised by the whole reference as before. One constant per
+    campaign, so the lag of the peak does not change.
+    """
+    measured = np.flatnonzero(np.isfinite(other_mm))
+    if measured.size == 0:
+        return 0.0
+    lo = max(int(measured[0]) - reach_bins, 0)
+    part = ref[lo : int(measured[-1]) + reach_bins + 1]
+    return float(np.sum(part * part))
+
+
 def correlation_at_zero_lag(
     reference_mm: np.ndarray, other_mm: np.ndarray, sampling_interval_m: float
 ) -> float:
-    """Normalised correlation of two detrended profiles on one grid, as they lie.
+    """Normalised correlation of two detrended profiles on one grid, as they lie, over
+    the stretch ``other_mm`` measured.
 
     Gaps are 0 after detrending, so they add nothing to either sum.
     """
     a = detrended(reference_mm, sampling_interval_m)
     b = detrended(other_mm, sampling_interval_m)
-    norm = np.sqrt(np.sum(a * a) * np.sum(b * b))
+    norm = np.sqrt(_reference_energy(a, other_mm, 0) * np.sum(b * b))
     return float(np.sum(a * b) / norm) if norm > 0 else float("nan")
 
 
@@ -94,7 +116,9 @@ def correlation_by_lag(
     reference_mm: np.ndarray, other_mm: np.ndarray, sampling_interval_m: float, max_shift_m: float
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """Lags [bins] within ``max_shift_m`` (and a quarter of the grid) and the normalised
-    correlation of the detrended profiles at each (None if either has no texture)."""
+    correlation of the detrended profiles at each (None if either has no texture), the
+    reference's texture counted over the stretch ``other_mm`` measured and the lags
+    searched either side of it."""
     ref = detrended(reference_mm, sampling_interval_m)
     oth = detrended(other_mm, sampling_interval_m)
     n = ref.size
@@ -102,7 +126,7 @@ def correlation_by_lag(
     if np.isfinite(max_shift_m):
         max_lag = min(int(np.ceil(max_shift_m / sampling_interval_m)), max_lag)
     lags = np.arange(-max_lag, max_lag + 1)
-    norm = np.sqrt(np.sum(ref * ref) * np.sum(oth * oth))
+    norm = np.sqrt(_reference_energy(ref, other_mm, max_lag) * np.sum(oth * oth))
     if norm <= 0.0:
         return lags, None
     # FFT cross-correlation c[L] = sum_i ref[i + L] * oth[i] over the overlap.
