@@ -89,9 +89,24 @@ def map_columns(path: Path, columns: list[str], aliases: Aliases, units: Units) 
     return mapping
 
 
-def missing_column_message(path: Path, columns: list[str], wanted: str, aliases: Aliases) -> str:
-    """'no column X' with the headers found, and a close spelling if one looks misspelt."""
+def missing_column_message(
+    path: Path, columns: list[str], wanted: str, aliases: Aliases, units: Units | None = None
+) -> str:
+    """'no column X' with the headers found, and a close spelling if one looks misspelt,
+    or the header that seems to give it in another unit ("chainage_km")."""
     normalised = {normalise_header(c): c for c in columns}
+    found = ", ".join(repr(c) for c in columns) or "none"
+    read_in = (units or {}).get(wanted)
+    if read_in:
+        stems = {a.removesuffix(f"_{read_in[0]}") for a in aliases[wanted]}
+        for name, raw in normalised.items():
+            base, _, unit = name.rpartition("_")
+            if base in stems and unit not in read_in and re.fullmatch(r"[a-zµ]+", unit):
+                return (
+                    f"{path}: no column {wanted!r}; {raw!r} seems to give it in {unit!r}, and "
+                    f"{wanted} is read in {read_in[0]} (convert the column, or correct its "
+                    f"header); found columns: {found}"
+                )
     close = difflib.get_close_matches(wanted, list(normalised), n=1, cutoff=0.6)
     if not close:
         for alias in aliases[wanted]:
@@ -99,5 +114,4 @@ def missing_column_message(path: Path, columns: list[str], wanted: str, aliases:
             if close:
                 break
     hint = f" (is {normalised[close[0]]!r} a misspelling?)" if close else ""
-    found = ", ".join(repr(c) for c in columns) or "none"
     return f"{path}: no column {wanted!r}{hint}; found columns: {found}"

@@ -132,7 +132,7 @@ def _year_in_name(path: Path) -> int | None:
 
 
 def _suggest(path: Path, columns: list[str], wanted: str) -> str:
-    return missing_column_message(path, columns, wanted, COLUMN_ALIASES)
+    return missing_column_message(path, columns, wanted, COLUMN_ALIASES, COLUMN_UNITS)
 
 
 def _years_from_dates(path: Path, df: pd.DataFrame, raw: str):

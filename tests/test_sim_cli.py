@@ -270,6 +270,7 @@ def test_height_irregularity_enters_like_wear(tiny, tmp_path, capsys):
         ("Position (km),Offset (mm)\n0.022,0.3\n0.030,0.3\n", "'Position (km)' is in 'km'"),
         ("position_m,offset_mm,Offset (mm)\n22,0.3,0.3\n30,0.3,0.3\n", "both give"),
         ("position_m,ofset_mm\n22,0.3\n30,0.3\n", "is 'ofset_mm' a misspelling?"),
+        ("position_m,offset_um\n22,300\n30,300\n", "'offset_um' seems to give it in 'um'"),
     ],
 )
 def test_bad_height_irregularity_file_exit_2(tiny, tmp_path, capsys, text, needle):

@@ -147,6 +147,15 @@ def test_input_file_is_not_modified(tmp_path):
 BAD = {
     "missing position": ("year,pos1tion,avg_thickness_mm\n2020,0,11\n", "position_m"),
     "misspelt thickness": ("year,position_m,avg_thiknes_mm\n2020,0,11\n", "misspelling"),
+    # a unit in the header's suffix rather than in brackets is named too, not misspelt
+    "position in km by suffix": (
+        "year,chainage_km,avg_thickness_mm\n2020,0,11\n",
+        "'chainage_km' seems to give it in 'km', and position_m is read in m",
+    ),
+    "thickness in inches by suffix": (
+        "year,position_m,avg_thickness_in\n2020,0,0.43\n",
+        "'avg_thickness_in' seems to give it in 'in', and avg_thickness_mm is read in mm",
+    ),
     "no thickness at all": ("year,position_m,height\n2020,0,11\n", "avg_thickness_mm"),
     "no year": ("position_m,avg_thickness_mm\n0,11\n", "'year'"),
     "non-numeric cell": ("year,position_m,avg_thickness_mm\n2020,0,11\n2020,0.5,abc\n", "line 3"),

@@ -214,7 +214,9 @@ def read_height_irregularity(path: Path | None, catenary=None):
     for wanted in ("position_m", "offset_mm"):
         if wanted not in headers:
             raise InputError(
-                missing_column_message(path, columns, wanted, HEIGHT_PROFILE_ALIASES)
+                missing_column_message(
+                    path, columns, wanted, HEIGHT_PROFILE_ALIASES, HEIGHT_PROFILE_UNITS
+                )
                 + " (expected position_m [m] and offset_mm [mm])"
             )
     if len(table) < 2:
