@@ -25,16 +25,12 @@ import numpy as np  # noqa: E402
 
 from cwa.sim.presets import get_preset  # noqa: E402
 from cwa.sim.run import ensure_compiled, prepare_catenary, simulate  # noqa: E402
-from cwa.wear.evolution import (  # noqa: E402
-    EvolutionSettings,
-    evolve_wear,
-    passes_per_month,
-    speed_spread,
-)
+from cwa.wear.evolution import EvolutionSettings, evolve_wear  # noqa: E402
 from cwa.wear.irregularity import LEVEL_RMS_MM, installation_irregularity  # noqa: E402
 from cwa.wear.locations import class_means, location_classes  # noqa: E402
 from cwa.wear.per_pass import bin_edges_m, simulated_pass_wear  # noqa: E402
 from cwa.wear.terms import ExtrapolationWarning  # noqa: E402
+from cwa.wear.traffic import passes_per_month, speed_spread  # noqa: E402
 
 PRESET = get_preset("c440-3kv")
 HORIZON_MONTHS = 36.0

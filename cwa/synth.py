@@ -76,14 +76,10 @@ from cwa.truth import (
     truth_height_irregularity,
     truth_terms,
 )
-from cwa.wear.evolution import (
-    MONTHS_PER_YEAR,
-    EvolutionResult,
-    EvolutionSettings,
-    evolve_wear,
-)
+from cwa.wear.evolution import EvolutionResult, EvolutionSettings, evolve_wear
 from cwa.wear.per_pass import bin_edges_m
 from cwa.wear.terms import ArcingWear
+from cwa.wear.traffic import MONTHS_PER_YEAR
 from cwa.wire import wire_type
 
 #: Mean of the new wire's initial thickness loss [mm] and RMS of its texture [mm].

@@ -54,7 +54,7 @@ from cwa.sim.presets import get_preset
 from cwa.survey import read_survey
 from cwa.synth import SyntheticSurvey, synthesize_survey
 from cwa.truth import TruthSettings, truth_height_irregularity
-from cwa.wear.evolution import speed_spread
+from cwa.wear.traffic import speed_spread
 
 #: Campaigns of every trial: three intervals, two to calibrate on and one to score.
 YEARS = 4
@@ -279,7 +279,7 @@ def truth_on_series(made: SyntheticSurvey, series: AlignedSeries) -> np.ndarray:
 def compare_case(trial: Trial, speed_count: int = 3, wire_profile: str = "pits") -> CompareCase:
     """The base model a user would set up for the trial's line and traffic.
 
-    ``speed_count`` speeds span the base spread (:func:`cwa.wear.evolution.speed_spread`);
+    ``speed_count`` speeds span the base spread (:func:`cwa.wear.traffic.speed_spread`);
     ``wire_profile`` is :attr:`cwa.compare.simulations.CompareCase.wire_profile`.
     """
     preset = get_preset(trial.preset)

@@ -54,9 +54,9 @@ from cwa.sim.results import SimulationResult
 from cwa.sim.run import simulate
 from cwa.sim.statics import find_shape
 from cwa.survey import CALENDAR_YEARS
-from cwa.wear.evolution import SpeedDistribution
 from cwa.wear.irregularity import installation_irregularity
 from cwa.wear.terms import ArcingWear, WearTerm
+from cwa.wear.traffic import SpeedDistribution
 
 #: Factor on k3 of the arc term in the truth (see the module docstring) [-].
 ARC_K3_FACTOR = 1.0e6
@@ -82,7 +82,7 @@ class TruthSettings:
     years : int
         Campaigns, one after every year of traffic, >= 1.
     passes_per_month : float
-        Pantograph passes a month (:func:`cwa.wear.evolution.passes_per_month`), > 0.
+        Pantograph passes a month (:func:`cwa.wear.traffic.passes_per_month`), > 0.
     speed_spread_kmh : float
         Half-range Δ of the speeds [km/h]; the truth draws its speeds inside v ± Δ.
     current_a : float or None

@@ -23,8 +23,8 @@ from cwa.compare.effects import (
 from cwa.compare.line_effects import is_searched
 from cwa.errors import InputError
 from cwa.sim.model import RunSettings
-from cwa.wear.evolution import SpeedDistribution
 from cwa.wear.per_pass import bin_edges_m, wear_per_pass
+from cwa.wear.traffic import SpeedDistribution
 from cwa.wire import segment_area_mm2, wire_type
 
 SPEED_M_S = 200.0 / 3.6

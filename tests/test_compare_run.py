@@ -31,7 +31,7 @@ from cwa.compare.summary import diagnosis_dict, explain_step, force_words, summa
 from cwa.errors import InputError
 from cwa.sim.model import RunSettings
 from cwa.sim.toml_io import read_case_toml
-from cwa.wear.evolution import speed_spread
+from cwa.wear.traffic import speed_spread
 from cwa.wire import wire_type
 
 TINY = """

@@ -9,19 +9,12 @@ from _cases import tiny_catenary
 from cwa.errors import InputError
 from cwa.sim.model import Pantograph, RunSettings
 from cwa.sim.results import SimulationResult
-from cwa.wear.evolution import (
-    DAYS_PER_MONTH,
-    EvolutionSettings,
-    bins_centred_on,
-    evolve_wear,
-    interval_ends_months,
-    passes_per_month,
-    speed_spread,
-)
+from cwa.wear.evolution import EvolutionSettings, bins_centred_on, evolve_wear, interval_ends_months
 from cwa.wear.irregularity import installation_irregularity
 from cwa.wear.locations import class_means, location_classes
 from cwa.wear.per_pass import wear_per_pass
 from cwa.wear.terms import ExtrapolationWarning
+from cwa.wear.traffic import DAYS_PER_MONTH, passes_per_month, speed_spread
 from cwa.wire import segment_area_mm2, wire_type
 
 CONSTANT_FORCE_N = 120.0

@@ -15,9 +15,10 @@ import warnings
 import pytest
 
 from cwa.sim.presets import get_preset
-from cwa.wear.evolution import EvolutionSettings, evolve_wear, passes_per_month, speed_spread
+from cwa.wear.evolution import EvolutionSettings, evolve_wear
 from cwa.wear.irregularity import LEVEL_RMS_MM, installation_irregularity
 from cwa.wear.terms import ExtrapolationWarning
+from cwa.wear.traffic import passes_per_month, speed_spread
 
 pytestmark = pytest.mark.slow
 

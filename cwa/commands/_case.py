@@ -301,7 +301,7 @@ def traffic_speeds(speed_kmh: float, spread_kmh: float, speed_count: int):
     """``--speed-kmh``, ``--speed-spread-kmh`` and ``--speed-count`` as a SpeedDistribution."""
     import math
 
-    from cwa.wear.evolution import speed_spread
+    from cwa.wear.traffic import speed_spread
 
     if not (math.isfinite(speed_kmh) and speed_kmh > 0):
         raise InputError(f"--speed-kmh: must be a positive number of km/h, got {speed_kmh:g}")

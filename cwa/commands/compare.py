@@ -251,7 +251,7 @@ def run(args) -> int:
     from cwa.compare.run import compare_survey
     from cwa.compare.simulations import CompareCase
     from cwa.compare.summary import diagnosis_dict, summary_lines
-    from cwa.wear.evolution import MONTHS_PER_YEAR, passes_per_month
+    from cwa.wear.traffic import MONTHS_PER_YEAR, passes_per_month
 
     baseline, additions = parse_effects(args.effects)
     offset_uncertainty_m = offset_uncertainty_from_args(args)

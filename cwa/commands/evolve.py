@@ -142,13 +142,9 @@ def _mm2(value: float | None) -> str:
 
 
 def run(args) -> int:
-    from cwa.wear.evolution import (
-        EvolutionSettings,
-        evolve_wear,
-        interval_ends_months,
-        passes_per_month,
-    )
+    from cwa.wear.evolution import EvolutionSettings, evolve_wear, interval_ends_months
     from cwa.wear.terms import ExtrapolationWarning
+    from cwa.wear.traffic import passes_per_month
 
     if not (math.isfinite(args.current_a) and args.current_a >= 0):
         raise InputError(f"--current-a: the current must be >= 0 A, got {args.current_a:g}")

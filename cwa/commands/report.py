@@ -172,7 +172,7 @@ def _comparison(findings, request: dict | None, store=None, quiet: bool = False,
     from cwa.compare.run import compare_survey
     from cwa.compare.simulations import CompareCase, simulations_kept_in
     from cwa.sim.presets import get_preset
-    from cwa.wear.evolution import MONTHS_PER_YEAR, passes_per_month, speed_spread
+    from cwa.wear.traffic import MONTHS_PER_YEAR, passes_per_month, speed_spread
 
     preset = get_preset(request["preset"])
     speed = float(request["speed_kmh"])

@@ -128,7 +128,7 @@ def truth_path(survey_path: Path) -> Path:
 def run(args) -> int:
     from cwa.synth import synthesize_survey
     from cwa.truth import ARC_K3_FACTOR, TruthSettings, truth_terms
-    from cwa.wear.evolution import passes_per_month
+    from cwa.wear.traffic import passes_per_month
 
     out = args.out
     if out.suffix.lower() not in _SUFFIXES:

@@ -39,7 +39,7 @@ from cwa.compare.effects import Effect, EffectParameter, IntervalConditions, sha
 from cwa.compare.line_effects import ConcentratedMass, Presag, SteadyArmMass
 from cwa.errors import InputError
 from cwa.sim.model import RunSettings
-from cwa.wear.evolution import SpeedDistribution
+from cwa.wear.traffic import SpeedDistribution
 
 #: Half-range of the speeds of the ``speed_spread`` variant when the base model runs
 #: at one speed [km/h] [assumed: a few per cent of line speed, as the seed's 200 ± 3].

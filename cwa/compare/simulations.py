@@ -38,8 +38,8 @@ from cwa.errors import InputError
 from cwa.sim.model import Catenary, ContactOffset, Pantograph, RunSettings
 from cwa.sim.offsets import wear_offset
 from cwa.sim.run import ensure_compiled, simulate
-from cwa.wear.evolution import SpeedDistribution
 from cwa.wear.per_pass import PassWear, simulated_pass_wear
+from cwa.wear.traffic import SpeedDistribution
 from cwa.wire import WireType
 
 
