@@ -455,6 +455,7 @@ def _irregularity_dict(irr: Irregularity) -> dict:
         "start_m": _num(irr.start_m, 3),
         "end_m": _num(irr.end_m, 3),
         "min_thickness_mm": _num(irr.min_thickness_mm, 3),
+        "measured_year": irr.measured_year,
         "min_thickness_by_year_mm": {
             str(int(y)): _num(v, 3) for y, v in irr.min_thickness_by_year_mm.items()
         },

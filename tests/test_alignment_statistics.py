@@ -477,6 +477,21 @@ def test_trends_recover_planted_rates():
     assert expected == pytest.approx(0.27, abs=0.04)
 
 
+def test_the_lowest_value_of_a_survey_whose_latest_campaign_measured_part_of_the_line():
+    # The latest campaign left out 0–300 m, where the thinnest spot is: the lowest value
+    # is taken on the stretch every campaign measured, so its rate is that of the
+    # survey cut to 300–600 m in every campaign, not a "fall" of the lowest value from
+    # the spot in 2023 to a thicker bin elsewhere in 2024.
+    df, _ = make_example_survey(seed=6)
+    part = df[(df["year"] < 2024) | (df["position_m"] >= 300.0)]
+    cut = df[df["position_m"] >= 300.0]
+    for kind in ("avg", "min"):
+        low = trend(align_survey(_tidy(part))[0], kind).lowest_value_loss
+        expected = trend(align_survey(_tidy(cut))[0], kind).lowest_value_loss
+        assert low.rate_mm_per_year == pytest.approx(expected.rate_mm_per_year, abs=1e-9)
+        assert low.rate_mm_per_year > 0.1
+
+
 def test_single_campaign_trend_is_undefined():
     df, _ = make_example_survey(seed=7)
     one = _tidy(df[df["year"] == 2022])

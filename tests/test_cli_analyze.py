@@ -157,6 +157,39 @@ def test_single_campaign_is_valid(tmp_path, capsys):
     assert {i["action"] for i in sec["irregularities"]} <= {"replace_now", "monitor"}
 
 
+def test_a_spot_the_latest_campaign_left_out_is_named_with_the_year_measured(tmp_path, capsys):
+    df, _ = make_example_survey(seed=3)
+    part = df[(df["year"] < 2024) | (df["position_m"] >= 100.0)]
+    p = tmp_path / "part.csv"
+    part.to_csv(p, index=False)
+    out = tmp_path / "o"
+    assert main(["analyze", str(p), "--out", str(out), "--figures", "0"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    (spot,) = [line for line in lines if " at     11." in line or " at     12." in line]
+    assert "in 2023, not measured in 2024" in spot
+    irregularities = json.loads((out / "findings.json").read_text())["sections"][0][
+        "irregularities"
+    ]
+    years = {round(i["position_m"]): i["measured_year"] for i in irregularities}
+    assert all(y == (2023 if x < 100 else 2024) for x, y in years.items())
+    table = pd.read_csv(out / "irregularities.csv")
+    assert table["measured_year"].tolist() == [i["measured_year"] for i in irregularities]
+
+
+def test_a_reader_that_stops_early_gets_no_traceback(tmp_path):
+    # `cwa analyze … | head -1`: the summary's reader goes away before it is printed.
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "cwa.cli", "analyze", str(EXAMPLE), "--out", str(tmp_path / "o")],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        cwd=tmp_path,
+    )
+    proc.stdout.close()
+    err = proc.stderr.read().decode()
+    assert proc.wait() == 141 and "Traceback" not in err
+    assert (tmp_path / "o" / "findings.json").exists()  # the work was done and kept
+
+
 def test_sections_and_wires_are_analysed_separately(tmp_path):
     a, _ = make_example_survey(seed=1, length_m=300.0)
     b, _ = make_example_survey(seed=2, length_m=300.0)

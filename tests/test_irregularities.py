@@ -253,6 +253,23 @@ def test_decisions_replace_plan_monitor():
     assert found[0] is severe
 
 
+def test_a_spot_the_latest_campaign_left_out_keeps_the_year_it_was_measured():
+    # The latest campaign measured only from 200 m on: the severe spot at 3.5 m is
+    # judged on its 2023 reading, and says so; the one at 300 m on 2024's.
+    surveys = _decision_case()
+    mn = surveys.min_thickness_mm.copy()
+    mn[-1, surveys.position_m < 200.0] = np.nan
+    found = find_irregularities(surveys.position_m, surveys.years, mn)
+    severe, soon = _at(found, 3.5), _at(found, 300.0)
+    assert severe.measured_year == 2023 and soon.measured_year == 2024
+    assert severe.min_thickness_mm == np.nanmin(mn[2, :20])
+    assert severe.min_thickness_by_year_mm[2024] != severe.min_thickness_by_year_mm[2024]  # NaN
+    full = _at(
+        find_irregularities(surveys.position_m, surveys.years, surveys.min_thickness_mm), 3.5
+    )
+    assert full.measured_year == 2024
+
+
 def test_every_bin_below_threshold_is_in_a_replace_now_irregularity():
     surveys = _decision_case()
     mn = surveys.min_thickness_mm.copy()

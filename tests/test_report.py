@@ -313,6 +313,26 @@ def test_a_misplaced_campaign_is_cautioned_above_the_actions(survey_csv, tmp_pat
     assert "Caution" not in _report_text(plain)
 
 
+def test_a_spot_the_latest_campaign_left_out_is_reported_with_its_year(survey_csv, tmp_path):
+    # The 2024 campaign measured only from 100 m on: the spot below the limit at 30 m is
+    # known from 2023, and the action table says so rather than calling it "now".
+    survey = pd.read_csv(survey_csv)
+    part = survey[(survey["year"] < 2024) | (survey["position_m"] >= 100.0)]
+    path = tmp_path / "part.csv"
+    part.to_csv(path, index=False)
+    out = tmp_path / "r"
+    argv = ["report", str(path), *GEOMETRY, "--figures", "0", "--out", str(out), "--quiet"]
+    assert main(argv) == 0
+    html = _report_text(out)
+    actions = html[html.index('<section id="actions"') : html.index('<section id="condition"')]
+    assert " (in 2023)</td>" in actions
+    assert "1 thickness has a year in brackets" in actions
+    plain = tmp_path / "p"
+    argv = ["report", str(survey_csv), *GEOMETRY, "--figures", "0", "--out", str(plain), "--quiet"]
+    assert main(argv) == 0
+    assert "(in 2023)" not in _report_text(plain) and "in brackets" not in _report_text(plain)
+
+
 def test_spectrum_peak_labels_of_neighbouring_structures_take_separate_rows():
     # On a 60 m span the span (0.017 /m) and half-span (0.034 /m) peaks are 3 % of the
     # 0-0.5 /m axis apart, so their labels must not share a row; the dropper's

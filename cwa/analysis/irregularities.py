@@ -146,6 +146,10 @@ class Irregularity:
         Current minimum thickness in the tracking window [mm]: the lowest over its
         bins of each bin's latest measured value (equal to the latest campaign's
         minimum when that campaign covers the window).
+    measured_year : int
+        Campaign of ``min_thickness_mm``: the latest with a value at ``position_m``,
+        earlier than the survey's latest where that campaign did not measure the spot
+        (a part of the line left out).
     min_thickness_by_year_mm : dict[int, float]
         Minimum thickness in the tracking window per campaign [mm]; NaN where the
         campaign misses a bin within ``track_tolerance_m`` of ``position_m`` (its
@@ -187,6 +191,7 @@ class Irregularity:
     start_m: float
     end_m: float
     min_thickness_mm: float
+    measured_year: int
     min_thickness_by_year_mm: dict[int, float]
     depth_mm: float
     loss_rate_mm_per_year: float | None
@@ -415,6 +420,8 @@ def find_irregularities(
         lowest = np.min(np.where(np.isfinite(window), window, np.inf), axis=1)
         by_year = np.where(has_data, lowest, np.nan)
         ref_year = float(yrs[has_data][-1]) if has_data.any() else float(yrs[-1])
+        measured = np.flatnonzero(np.isfinite(thick[:, i_low]))
+        measured_year = int(yrs[measured[-1]]) if measured.size else int(ref_year)
         latest_at_low = np.flatnonzero(np.isfinite(local.deficit_mm[:, i_low]))
         depth = float(local.deficit_mm[latest_at_low[-1], i_low]) if latest_at_low.size else np.nan
 
@@ -449,6 +456,7 @@ def find_irregularities(
                 start_m=float(pos[min(first, i_low)]),
                 end_m=float(pos[max(last, i_low)]),
                 min_thickness_mm=current_min,
+                measured_year=measured_year,
                 min_thickness_by_year_mm={
                     int(y): float(v) for y, v in zip(yrs, by_year, strict=True)
                 },
@@ -475,6 +483,7 @@ TABLE_COLUMNS = (
     "end_m",
     "length_m",
     "min_thickness_mm",
+    "measured_year",
     "depth_mm",
     "loss_rate_mm_per_year",
     "loss_rate_ci95_low_mm_per_year",
@@ -516,6 +525,7 @@ def irregularities_table(irregularities: list[Irregularity]) -> pd.DataFrame:
             "end_m": irr.end_m,
             "length_m": irr.end_m - irr.start_m,
             "min_thickness_mm": irr.min_thickness_mm,
+            "measured_year": irr.measured_year,
             "depth_mm": irr.depth_mm,
             "loss_rate_mm_per_year": _nan(irr.loss_rate_mm_per_year),
             "loss_rate_ci95_low_mm_per_year": _nan(low),

@@ -8,7 +8,8 @@ lost), each with a 95 % interval (thickness-analysis-wang §2; REFERENCE.md §1:
 
 * mean loss rate: the loss rate of the yearly mean over the bins measured in every
   campaign (so that a dropout in one year cannot move the mean);
-* lowest-value loss rate: the loss rate of the yearly minimum over all bins.
+* lowest-value loss rate: the loss rate of the yearly minimum over the stretch every
+  campaign measured (each campaign's own bins there).
 """
 
 from __future__ import annotations
@@ -157,6 +158,18 @@ def yearly_statistics(series: AlignedSeries, kinds=("avg", "min")) -> list[BoxSt
     return out
 
 
+def _shared_stretch_m(reported, sampling_interval_m: float) -> tuple[float, float]:
+    """From the last first bin to the first last bin [m] of the campaigns that have
+    values (their bins' edges); the whole line where they share none."""
+    spans = [(p[ok].min(), p[ok].max()) for p, v in reported if (ok := np.isfinite(v)).any()]
+    half = 0.5 * sampling_interval_m
+    if spans:
+        lo, hi = max(a for a, _ in spans) - half, min(b for _, b in spans) + half
+        if lo <= hi:
+            return lo, hi
+    return -np.inf, np.inf
+
+
 def trend(series: AlignedSeries, kind: str) -> Trend:
     """Mean and lowest-value loss rates of one kind with 95 % intervals.
 
@@ -171,13 +184,17 @@ def trend(series: AlignedSeries, kind: str) -> Trend:
     means = np.full(series.years.size, np.nan)
     if common.any():
         means[has_year] = values[has_year][:, common].mean(axis=1)
-    # The lowest value from each campaign's own bins (see yearly_statistics).
-    lows = np.array(
-        [
-            np.nanmin(v) if np.isfinite(v).any() else np.nan
-            for v in (_reported(series, int(y), kind)[1] for y in series.years)
-        ]
-    )
+    # The lowest value from each campaign's own bins (see yearly_statistics), on the
+    # stretch every campaign with the kind measured: a campaign of part of the line has
+    # its own lowest value, not the line's (with the 8.3 mm spot left out of the latest,
+    # the lowest value of the example survey "fell" by -0.09 mm/year).
+    reported = [_reported(series, int(y), kind) for y in series.years]
+    lo, hi = _shared_stretch_m(reported, series.sampling_interval_m)
+    lows = np.full(len(reported), np.nan)
+    for k, (pos, values) in enumerate(reported):
+        there = values[(pos >= lo) & (pos <= hi)]
+        if np.isfinite(there).any():
+            lows[k] = np.nanmin(there)
     return Trend(
         kind=kind,
         mean_loss=loss_rate(series.epoch_years, means),

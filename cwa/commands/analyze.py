@@ -267,9 +267,14 @@ def _summary(findings, out_dir: Path, seconds: float) -> None:
             when = f", limit by {i.year_reaching_threshold_pessimistic:.1f} (pessimistic)"
         else:
             when = ""
+        latest = int(f.aligned.years[-1])
+        # a spot the latest campaign left out is judged on an older reading: say which
+        measured = ""
+        if i.measured_year < latest:
+            measured = f" in {i.measured_year}, not measured in {latest}"
         print(
             f"  {i.action:<11} {_where(f)}at {i.position_m:8.1f} m: "
-            f"min {i.min_thickness_mm:.1f} mm{when}"
+            f"min {i.min_thickness_mm:.1f} mm{measured}{when}"
         )
     if len(urgent) > 15:
         print(f"  ... and {len(urgent) - 15} more in irregularities.csv")

@@ -57,6 +57,14 @@ def _rate_text(rate, ci) -> str:
     return text
 
 
+def _thickness_now_text(f: SeriesFindings, irr: Irregularity) -> str:
+    """The minimum thickness, with its campaign where the latest did not measure it."""
+    text = fmt_fixed(irr.min_thickness_mm, 1)
+    if irr.measured_year < int(f.aligned.years[-1]):
+        text += f" (in {irr.measured_year})"
+    return text
+
+
 def _when_text(irr: Irregularity) -> str:
     if irr.action == "replace_now":
         return f"now (≤ {irr.threshold_mm:.2f} mm)"
@@ -188,7 +196,7 @@ def _action_section(findings, ranked, horizon_years: float) -> Section:
                 series_name(f),
                 fmt_fixed(i.position_m, 1),
                 f"{fmt_fixed(i.start_m, 1)}–{fmt_fixed(i.end_m, 1)}",
-                fmt_fixed(i.min_thickness_mm, 1),
+                _thickness_now_text(f, i),
                 _rate_text(i.loss_rate_mm_per_year, i.loss_rate_ci95),
                 _when_text(i),
             ]
@@ -219,6 +227,16 @@ def _action_section(findings, ranked, horizon_years: float) -> Section:
             data,
         )
     )
+    older = sum(i.measured_year < int(f.aligned.years[-1]) for f, i in ranked)
+    if older:
+        sec.blocks.append(
+            Paragraph(
+                f"{_count(older, 'thickness has', 'thicknesses have')} a year in brackets: the "
+                "latest campaign did not measure the spot, so the wire there may be thinner "
+                "now, and its year at limit is projected from that year's reading. Measure it "
+                "before deciding."
+            )
+        )
     counts = []
     for f in series_order(findings):
         n = {a: sum(i.action == a for i in f.irregularities) for a in ("replace_now", "plan")}
