@@ -18,7 +18,7 @@ import pytest
 from cwa.analyze import AnalysisSettings, analyze_survey
 from cwa.cli import main
 from cwa.example_data import PlantedIrregularity, make_example_survey
-from cwa.report.content import ranked_actions
+from cwa.report.actions import ranked_actions
 from cwa.report.growth import band_growth, growth_sentences, structural_bands
 from cwa.report.model_section import FIGURE_CAPTIONS
 from cwa.survey import read_survey
@@ -327,10 +327,14 @@ def test_a_spot_the_latest_campaign_left_out_is_reported_with_its_year(survey_cs
     actions = html[html.index('<section id="actions"') : html.index('<section id="condition"')]
     assert " (in 2023)</td>" in actions
     assert "1 thickness has a year in brackets" in actions
+    # and the condition section says whose "now" its thickness table gives
+    assert "The 2024 campaign measured 10" in html
     plain = tmp_path / "p"
     argv = ["report", str(survey_csv), *GEOMETRY, "--figures", "0", "--out", str(plain), "--quiet"]
     assert main(argv) == 0
-    assert "(in 2023)" not in _report_text(plain) and "in brackets" not in _report_text(plain)
+    text = _report_text(plain)
+    assert "(in 2023)" not in text and "in brackets" not in text
+    assert "campaign measured" not in text
 
 
 def test_spectrum_peak_labels_of_neighbouring_structures_take_separate_rows():

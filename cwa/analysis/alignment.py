@@ -191,21 +191,27 @@ def texture_rms_mm(series: AlignedSeries, year: int) -> float:
     return float(np.sqrt(np.mean(texture[ok] ** 2)))
 
 
+def measured_extent_m(series: AlignedSeries, year: int) -> tuple[float, float] | None:
+    """Centres [m] of a campaign's first and last measured bins on the grid (average
+    or minimum), None where it has none."""
+    i = int(np.flatnonzero(series.years == year)[0])
+    ok = np.isfinite(series.avg_thickness_mm[i]) | np.isfinite(series.min_thickness_mm[i])
+    bins = np.flatnonzero(ok)
+    if bins.size == 0:
+        return None
+    return float(series.position_m[bins[0]]), float(series.position_m[bins[-1]])
+
+
 def compared_length_m(series: AlignedSeries, year: int) -> float:
     """Length [m] of the stretch a campaign shares with the reference campaign on the
     grid: from the later of their first measured bins to the earlier of their last
     (gaps inside included); 0 where they share none."""
-
-    def extent(y):
-        i = int(np.flatnonzero(series.years == y)[0])
-        ok = np.isfinite(series.avg_thickness_mm[i]) | np.isfinite(series.min_thickness_mm[i])
-        bins = np.flatnonzero(ok)
-        return (int(bins[0]), int(bins[-1])) if bins.size else (1, 0)
-
-    lo_a, hi_a = extent(year)
-    lo_b, hi_b = extent(series.reference_year)
-    bins = min(hi_a, hi_b) - max(lo_a, lo_b) + 1
-    return max(bins, 0) * series.sampling_interval_m
+    a = measured_extent_m(series, year)
+    b = measured_extent_m(series, series.reference_year)
+    if a is None or b is None:
+        return 0.0
+    shared_m = min(a[1], b[1]) - max(a[0], b[0]) + series.sampling_interval_m
+    return max(round(shared_m / series.sampling_interval_m), 0) * series.sampling_interval_m
 
 
 def align_series(

@@ -12,12 +12,14 @@ from __future__ import annotations
 
 import matplotlib
 
-from cwa.analysis.irregularities import Irregularity, urgency_key
+from cwa.analysis.alignment import measured_extent_m
+from cwa.analysis.irregularities import urgency_key
 from cwa.analysis.spectrum import DEFAULT_LABEL_REL_TOL, STRUCTURE_WORDS
 from cwa.analysis.wavelet import SIGNIFICANCE_LEVEL
-from cwa.analyze import CAUTION_PREFIXES, AnalysisSettings, SeriesFindings
+from cwa.analyze import AnalysisSettings, SeriesFindings
 from cwa.report import figures as fig_mod
 from cwa.report import report_figures as rfig
+from cwa.report.actions import action_section, ranked_actions, series_order, when_text
 from cwa.report.appendix import appendix_section
 from cwa.report.document import (
     DASH,
@@ -29,6 +31,7 @@ from cwa.report.document import (
     Table,
     fmt_fixed,
     fmt_sig,
+    rate_text,
     series_name,
 )
 from cwa.report.growth import (
@@ -44,57 +47,6 @@ from cwa.report.limits import (
     MAX_MULTIPLES,
 )
 from cwa.report.model_section import model_section
-
-
-def _count(n: int, one: str, many: str) -> str:
-    return f"{n} {one if n == 1 else many}"
-
-
-def _rate_text(rate, ci) -> str:
-    text = fmt_fixed(rate, 3)
-    if ci is not None and ci[0] is not None and ci[1] is not None and text != DASH:
-        text += f" ({fmt_fixed(ci[0], 3)} to {fmt_fixed(ci[1], 3)})"
-    return text
-
-
-def _thickness_now_text(f: SeriesFindings, irr: Irregularity) -> str:
-    """The minimum thickness, with its campaign where the latest did not measure it."""
-    text = fmt_fixed(irr.min_thickness_mm, 1)
-    if irr.measured_year < int(f.aligned.years[-1]):
-        text += f" (in {irr.measured_year})"
-    return text
-
-
-def _when_text(irr: Irregularity) -> str:
-    if irr.action == "replace_now":
-        return f"now (≤ {irr.threshold_mm:.2f} mm)"
-    if irr.year_reaching_threshold is None and irr.year_reaching_threshold_pessimistic is None:
-        return DASH
-    return (
-        f"{fmt_fixed(irr.year_reaching_threshold, 1)} "
-        f"({fmt_fixed(irr.year_reaching_threshold_pessimistic, 1)})"
-    )
-
-
-def ranked_actions(findings: list[SeriesFindings]) -> list[tuple[SeriesFindings, Irregularity]]:
-    """Every ``replace_now`` and ``plan`` irregularity of all series, most urgent first.
-
-    Urgency as within a series (:mod:`cwa.analysis.irregularities`): replace-now thinnest
-    first, then plan by the pessimistic year at the threshold; ties by section and position.
-    """
-    items = [(f, i) for f in findings for i in f.irregularities if i.action != "monitor"]
-    return sorted(items, key=lambda fi: (*urgency_key(fi[1]), fi[0].section, fi[0].wire))
-
-
-def series_order(findings: list[SeriesFindings]) -> list[SeriesFindings]:
-    """Series with the most urgent work first (replace-now count, then plan count)."""
-
-    def key(f: SeriesFindings):
-        n_now = sum(i.action == "replace_now" for i in f.irregularities)
-        n_plan = sum(i.action == "plan" for i in f.irregularities)
-        return (-n_now, -n_plan)
-
-    return sorted(findings, key=key)
 
 
 def band_table(
@@ -162,105 +114,6 @@ def _emerging_sentences(f: SeriesFindings, kind: str) -> list[str]:
     return out
 
 
-def _action_section(findings, ranked, horizon_years: float) -> Section:
-    sec = Section("actions", "1. Action summary")
-    n_now = sum(i.action == "replace_now" for _, i in ranked)
-    n_plan = len(ranked) - n_now
-    threshold = {f"{f.threshold_mm:.2f}" for f in findings}
-    sec.blocks.append(
-        Paragraph(
-            f"{_count(n_now, 'irregularity is', 'irregularities are')} at or below the "
-            f"replacement limit ({' / '.join(sorted(threshold))} mm) and "
-            f"{'needs' if n_now == 1 else 'need'} replacing now; {_count(n_plan, 'is', 'are')} "
-            f"expected to reach it within the planning horizon of {horizon_years:g} years "
-            "(by the pessimistic end of the loss rate's 95 % interval) and "
-            f"{'needs' if n_plan == 1 else 'need'} planning. Most urgent first."
-            if ranked
-            else "No irregularity is at the replacement limit or expected to reach it within "
-            "the planning horizon."
-        )
-    )
-    # A campaign placed at a wrong offset puts ghost irregularities in the table below;
-    # renewed wire takes irregularities out of it.
-    for f in series_order(findings):
-        for note in f.warnings:
-            if note.startswith(CAUTION_PREFIXES):
-                where = f" ({series_name(f)})" if len(findings) > 1 else ""
-                sec.blocks.append(Paragraph(f"Caution{where}: {note}."))
-    rows, data = [], []
-    for k, (f, i) in enumerate(ranked, start=1):
-        rows.append(
-            [
-                str(k),
-                i.action,
-                series_name(f),
-                fmt_fixed(i.position_m, 1),
-                f"{fmt_fixed(i.start_m, 1)}–{fmt_fixed(i.end_m, 1)}",
-                _thickness_now_text(f, i),
-                _rate_text(i.loss_rate_mm_per_year, i.loss_rate_ci95),
-                _when_text(i),
-            ]
-        )
-        data.append(
-            {
-                "action": i.action,
-                "section": f.section,
-                "wire": f.wire,
-                "position-m": f"{i.position_m:.2f}",
-            }
-        )
-    sec.blocks.append(
-        Table(
-            "action-summary",
-            "Irregularities needing action, most urgent first",
-            [
-                "#",
-                "action",
-                "section",
-                "position [m]",
-                "extent [m]",
-                "min. thickness now [mm]",
-                "loss rate [mm/year] (95 % CI)",
-                "year at limit [year]: fitted (pessimistic)",
-            ],
-            rows,
-            data,
-        )
-    )
-    older = sum(i.measured_year < int(f.aligned.years[-1]) for f, i in ranked)
-    if older:
-        sec.blocks.append(
-            Paragraph(
-                f"{_count(older, 'thickness has', 'thicknesses have')} a year in brackets: the "
-                "latest campaign did not measure the spot, so the wire there may be thinner "
-                "now, and its year at limit is projected from that year's reading. Measure it "
-                "before deciding."
-            )
-        )
-    counts = []
-    for f in series_order(findings):
-        n = {a: sum(i.action == a for i in f.irregularities) for a in ("replace_now", "plan")}
-        n["monitor"] = len(f.irregularities) - n["replace_now"] - n["plan"]
-        counts.append(
-            [
-                series_name(f),
-                str(n["replace_now"]),
-                str(n["plan"]),
-                str(n["monitor"]),
-                fmt_fixed(f.threshold_mm, 2),
-            ]
-        )
-    sec.blocks.append(
-        Table(
-            "action-counts",
-            "Irregularities per section",
-            ["section", "replace now", "plan", "monitor", "limit [mm]"],
-            counts,
-        )
-    )
-    return sec
-
-
 def _figure_cap_note(findings, with_figures) -> list[Paragraph]:
     if len(with_figures) == len(findings):
         return []
@@ -272,6 +125,34 @@ def _figure_cap_note(findings, with_figures) -> list[Paragraph]:
             "others appear in the overview tables (--figures N changes the number)."
         )
     ]
+
+
+def _part_of_the_line_notes(findings) -> list[Paragraph]:
+    """Where a series' latest campaign measured less than its campaigns cover: its
+    "now" is of that stretch."""
+    out = []
+    for f in series_order(findings):
+        series = f.aligned
+        extents = [measured_extent_m(series, int(y)) for y in series.years]
+        spans = [e for e in extents if e is not None]
+        latest = extents[-1]
+        if latest is None or not spans:
+            continue
+        lo, hi = min(a for a, _ in spans), max(b for _, b in spans)
+        # campaigns of one stretch at different offsets cover it shifted by them
+        spread_m = max(series.shift_m.values()) - min(series.shift_m.values())
+        if latest[1] - latest[0] >= (hi - lo) - spread_m - 2.0 * series.sampling_interval_m:
+            continue
+        where = f"Section {series_name(f)}: the" if len(findings) > 1 else "The"
+        out.append(
+            Paragraph(
+                f"{where} {int(series.years[-1])} campaign measured {latest[0]:.1f}–"
+                f"{latest[1]:.1f} m of the {lo:.1f}–{hi:.1f} m the campaigns cover: its mean "
+                "and lowest now are of that stretch, and the lowest value's trend is taken "
+                "on the stretch every campaign measured."
+            )
+        )
+    return out
 
 
 def _condition_section(findings, with_figures, settings) -> Section:
@@ -289,8 +170,8 @@ def _condition_section(findings, with_figures, settings) -> Section:
                     kind,
                     fmt_fixed(means[-1] if means else None, 2),
                     fmt_fixed(lows[-1] if lows else None, 1),
-                    _rate_text(t.mean_loss.rate_mm_per_year, _ci(t.mean_loss)),
-                    _rate_text(t.lowest_value_loss.rate_mm_per_year, _ci(t.lowest_value_loss)),
+                    rate_text(t.mean_loss.rate_mm_per_year, _ci(t.mean_loss)),
+                    rate_text(t.lowest_value_loss.rate_mm_per_year, _ci(t.lowest_value_loss)),
                 ]
             )
     sec.blocks.append(
@@ -309,6 +190,7 @@ def _condition_section(findings, with_figures, settings) -> Section:
             rows,
         )
     )
+    sec.blocks += _part_of_the_line_notes(findings)
     for f in with_figures:
         rows = [
             [
@@ -498,8 +380,8 @@ def _irregularity_section(findings) -> Section:
                 fmt_fixed(i.end_m - i.start_m + f.aligned.sampling_interval_m, 1),
                 fmt_fixed(i.depth_mm, 2),
                 *[fmt_fixed(i.min_thickness_by_year_mm.get(y), 1) for y in years],
-                _rate_text(i.loss_rate_mm_per_year, i.loss_rate_ci95),
-                _when_text(i),
+                rate_text(i.loss_rate_mm_per_year, i.loss_rate_ci95),
+                when_text(i),
             ]
         )
     sec.blocks.append(
@@ -601,7 +483,7 @@ def build_report(
     # The figures stay open until both renderers have drawn them (Report.close).
     with matplotlib.rc_context({"figure.max_open_warning": 0}):
         sections = [
-            _action_section(findings, ranked, settings.planning_horizon_years),
+            action_section(findings, ranked, settings.planning_horizon_years),
             _condition_section(findings, with_figures, settings),
             _why_section(findings, with_figures, settings),
             _irregularity_section(findings),

@@ -31,6 +31,19 @@ def fmt_sig(x, digits: int = 2) -> str:
     return f"{x:.{digits}g}"
 
 
+def count_text(n: int, one: str, many: str) -> str:
+    """``n`` and the singular or plural that follows it."""
+    return f"{n} {one if n == 1 else many}"
+
+
+def rate_text(rate, ci) -> str:
+    """A loss rate [mm/year] to 3 decimals, with its 95 % interval where it has one."""
+    text = fmt_fixed(rate, 3)
+    if ci is not None and ci[0] is not None and ci[1] is not None and text != DASH:
+        text += f" ({fmt_fixed(ci[0], 3)} to {fmt_fixed(ci[1], 3)})"
+    return text
+
+
 def series_name(f: SeriesFindings) -> str:
     """The name of a survey series in the report: its section, and its wire if not 1."""
     return f.section if f.wire == "1" else f"{f.section} / wire {f.wire}"
