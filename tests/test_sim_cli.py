@@ -172,13 +172,21 @@ def test_wear_survey_must_cover_the_section(tiny, tmp_path, capsys):
         ],
     )
     assert code == 2
-    assert f"{survey}: the wear survey covers" in err and "analysed section" in err
+    assert f"{survey}: campaign 2020: the wear survey covers" in err and "analysed section" in err
+    assert "--year" not in err  # no campaign covers it
     assert len(err.strip().splitlines()) == 1
     assert not out_file.exists()
+    # the latest campaign measured part of the line; an earlier one covers the section
+    rows += [f"2019,{0.5 * k:.1f},11.9,11.8" for k in range(41)]
+    survey.write_text("\n".join(rows) + "\n")
+    argv = ["--config", str(tiny), *TINY_ARGS, "--wear", str(survey), "--out", str(out_file)]
+    code, out, err = _run(capsys, argv)
+    assert code == 2 and "campaign 2020: the wear survey covers" in err
+    assert err.strip().endswith("; --year 2019 covers it") and not out_file.exists()
     # a campaign the file does not hold is named with the file
     argv = ["--config", str(tiny), *TINY_ARGS, "--wear", str(survey), "--year", "2021"]
     code, out, err = _run(capsys, [*argv, "--out", str(out_file)])
-    assert code == 2 and f"{survey}: the survey has no campaign 2021; it has [2020]" in err
+    assert code == 2 and f"{survey}: the survey has no campaign 2021; it has [2019, 2020]" in err
     assert not out_file.exists()
 
 

@@ -147,9 +147,19 @@ def survey_thickness_loss(
             section=section,
             wire=wire,
         )
-        check_coverage(
-            loss, catenary.analysed_section_m, survey_offset_m=offset_m, catenary=catenary
-        )
+        try:
+            check_coverage(
+                loss, catenary.analysed_section_m, survey_offset_m=offset_m, catenary=catenary
+            )
+        except InputError as exc:
+            # a campaign of part of the line: another may cover the section
+            others = [
+                y
+                for y in sorted({int(v) for v in table["year"]}, reverse=True)
+                if y != year and _covers(table, y, catenary, offset_m, section, wire)
+            ]
+            hint = f"; --year {others[0]} covers it" if others else ""
+            raise InputError(f"campaign {year}: {exc}{hint}") from None
         # the survey's end values are held out to the line's ends (no step in the force
         # where the survey stops), as cwa compare and cwa evolve take the wire
         loss = wear_offset(loss.position_m, loss.offset_mm, catenary.length_m)
@@ -157,6 +167,22 @@ def survey_thickness_loss(
         # the checks know the table, not the file: name it, as every input error does
         raise InputError(f"{survey}: {exc}") from None
     return loss, year
+
+
+def _covers(table, year: int, catenary, offset_m: float, section, wire) -> bool:
+    """Whether a campaign's average thickness covers the catenary's analysed section."""
+    from cwa.sim.offsets import check_coverage, wear_offset_from_survey
+
+    try:
+        loss = wear_offset_from_survey(
+            table, year, catenary.nominal_thickness_mm, offset_m, section=section, wire=wire
+        )
+        check_coverage(
+            loss, catenary.analysed_section_m, survey_offset_m=offset_m, catenary=catenary
+        )
+    except InputError:
+        return False
+    return True
 
 
 def campaign_note(command: str, option: str, survey: Path, year: int) -> str:
