@@ -37,8 +37,9 @@ from cwa.errors import InputError
 #: Offsets beyond this are not searched [m] (GPS errors of a few metres).
 DEFAULT_MAX_SHIFT_M = 10.0
 #: A match outside the search must beat the best one inside by this much (normalised
-#: correlation) to be reported: the example surveys' campaigns correlate 0.80–0.84 at
-#: their offsets, and one moved 12 m beyond a ±10 m search only 0.10 inside it.
+#: correlation) to be reported: the bundled example survey's campaigns correlate
+#: 0.85–0.89 at their offsets (0.70–0.89 on 32 example surveys: eight seeds, four sets
+#: of offsets), and one moved 12 m beyond a ±10 m search only 0.10 inside it.
 FAR_MATCH_MARGIN = 0.2
 #: A given offset whose correlation is this much below the estimate's is named (a typo,
 #: a sign): on the fifteen trial surveys the estimate beats the true offsets by at most

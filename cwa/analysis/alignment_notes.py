@@ -17,7 +17,7 @@ from cwa.analysis.alignment import EDGE_M, AlignedSeries, compared_length_m, tex
 
 #: Below this correlation at the offset used, a campaign's offset is reported as
 #: doubtful: campaigns of one wire correlate 0.72–0.98 on the trial surveys and
-#: 0.80–0.89 on the example ones; unrelated profiles of 600 m reach about 0.1–0.2.
+#: 0.70–0.89 on 32 example ones; unrelated profiles of 600 m reach about 0.1–0.2.
 LOW_CORRELATION = 0.3
 #: A campaign whose texture is this small [mm RMS] is nearly flat: a new wire measured to
 #: 0.1 mm with 0.02–0.05 mm of coach noise has 0.01–0.06 mm, the worn campaigns of the
