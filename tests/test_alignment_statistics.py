@@ -252,6 +252,16 @@ def test_a_campaign_off_the_reference_stretch_is_refused_with_the_offset_to_give
     # given, it brings the campaign back onto the line (its own GPS error of -1.3 m left)
     shifted = align_survey(_tidy(df), known_shift_m={2023: offset})[0]
     assert compared_length_m(shifted, 2023) > 590.0
+    # in one section of several the option would move every section's 2023: not offered
+    two = pd.concat([_tidy(df).assign(section="B"), _tidy(_moved_back(df)).assign(section="A")])
+    with pytest.raises(InputError, match=r"^section 'B', wire '1': .* add -5000 m to them in"):
+        align_survey(two)
+
+
+def _moved_back(df):
+    out = df.copy()
+    out.loc[out["year"] == 2023, "position_m"] -= 5000.0
+    return out
 
 
 def test_a_nearly_flat_campaign_is_not_estimated_rather_than_doubtful():

@@ -348,14 +348,21 @@ def align_series(
         prof, prof_min = resample_to_grid(pos, profile(y), min_by_year[y], ref_grid, dx)
         if not (np.isfinite(prof).any() or np.isfinite(prof_min).any()):
             # Off the reference's stretch: nothing to align on, nor any loss to measure.
-            where = f"section {section!r}, wire {wire!r}: "
-            where = "" if (section, wire) == ("all", "1") else where
+            add = f"{y}:{ref_pos.min() - pos.min():g}"
+            if (section, wire) == ("all", "1"):
+                where, fix = "", f"give the metres to add, e.g. --campaign-offset {add}"
+            else:
+                # the option moves that year's campaign of every series, not of this one
+                where = f"section {section!r}, wire {wire!r}: "
+                fix = (
+                    f"add {ref_pos.min() - pos.min():g} m to them in the file; "
+                    f"--campaign-offset {add} would move the {y} campaign of every section"
+                )
             raise InputError(
                 f"{where}the {y} campaign lies at {pos.min():.1f} to {pos.max():.1f} m and "
                 f"shares no bin with the reference campaign {ref_year} ({ref_pos.min():.1f} "
                 f"to {ref_pos.max():.1f} m); expected campaigns of one stretch (if its "
-                "positions count from another origin, give the metres to add, e.g. "
-                f"--campaign-offset {y}:{ref_pos.min() - pos.min():g})"
+                f"positions count from another origin, {fix})"
             )
         if _flat(prof):
             flat.append(y)
