@@ -71,6 +71,15 @@ def test_an_offset_beyond_the_search_is_found_and_named_not_used(seed):
     assert wide.far_match == {} and alignment_notes(wide) == []
 
 
+def test_the_offset_suggested_for_one_section_says_it_moves_every_section():
+    # --campaign-offset applies to a year in every section; --max-shift-m only searches
+    df, _ = make_example_survey(seed=1, shifts_m=(0.0, 0.8, -12.0, 1.7))
+    for section, said in (("all", False), ("B", True)):
+        (note,) = alignment_notes(align_survey(_tidy(df).assign(section=section))[0])
+        assert "--campaign-offset 2023:" in note
+        assert note.endswith("(which moves the 2023 campaign of every section)") == said
+
+
 @pytest.mark.parametrize("seed", [1, 2])
 def test_a_campaign_measured_the_other_way_is_named_with_its_reflection(seed):
     # The 2023 run counted its distance from the far end: reported = 599.5 − its usual

@@ -114,6 +114,12 @@ def alignment_notes(series: AlignedSeries) -> list[str]:
             f"off by more than the search; its losses and irregularities are then wrong. "
             f"Rerun with --max-shift-m {math.ceil(abs(far_m) + 1.0)} or --campaign-offset "
             f"{year}:{far_m:.2f}"
+            # the option moves that year's campaign of every section, the search does not
+            + (
+                ""
+                if series.section == "all"
+                else f" (which moves the {year} campaign of every section)"
+            )
         )
     named = set(series.far_match) | set(series.mirror_match) | set(series.given_mismatch)
     named |= set(series.given_distance)
