@@ -351,6 +351,11 @@ def findings_to_dict(findings: list[SeriesFindings], settings: AnalysisSettings)
                         str(y): {"c_m": _num(m, 4), "correlation": _num(c, 4)}
                         for y, (m, c) in a.mirror_match.items()
                     },
+                    # campaigns matching hundreds of metres off (another origin)
+                    "origin_match": {
+                        str(y): {"shift_m": _num(m, 4), "correlation": _num(c, 4)}
+                        for y, (m, c) in a.origin_match.items()
+                    },
                     # given offsets the estimate beats clearly (a typo, a sign)
                     "given_mismatch": {
                         str(y): {"estimated_shift_m": _num(m, 4), "correlation": _num(c, 4)}

@@ -13,6 +13,7 @@ from cwa.analysis.alignment import (
     GIVEN_DISTANCE_BASE_M,
     GIVEN_DISTANCE_M_PER_MM,
     GIVEN_MISMATCH_MARGIN,
+    ORIGIN_MATCH,
     align_survey,
     compared_length_m,
     texture_rms_mm,
@@ -61,6 +62,10 @@ def test_an_offset_beyond_the_search_is_found_and_named_not_used(seed):
     assert far_m == pytest.approx(truth.shift_m[2023], abs=0.25)
     assert far_corr >= series.correlation[2023] + FAR_MATCH_MARGIN
     assert abs(series.shift_m[2023]) <= 10.0 + 0.5  # what the search found is kept
+    # given as the note suggests, the offset is used without a caution: the estimate
+    # inside the search, 12 m from it, is no yardstick for an offset beyond it
+    given = align_survey(_tidy(df), known_shift_m={2023: round(far_m, 2)})[0]
+    assert alignment_notes(given) == [] and given.given_distance == {}
     (note,) = alignment_notes(series)
     assert note.startswith("alignment of 2023")
     suggested = float(note.split("--max-shift-m ")[1].split()[0])
@@ -213,11 +218,32 @@ def test_a_campaign_of_half_the_line_lies_right_and_is_not_doubtful(half):
     assert doubtful_years(series) == [] and alignment_notes(series) == []
 
 
-def test_half_a_campaign_of_another_stretch_is_doubtful():
-    # The same half with the texture of 300 m further on: nothing in it matches.
-    series, _ = _2023_cut(lambda x: x >= 300.0, rolled_m=300.0)
-    assert series.correlation[2023] < LOW_CORRELATION
-    assert doubtful_years(series) == [2023]
+def test_half_a_campaign_counted_from_another_origin_is_named_with_its_offset():
+    # Its positions read 300 m long: half of it overlaps the reference, at the wrong
+    # place, beyond the far search's reach (a quarter of the line); the match over the
+    # overlap names the offset, and given, it places the campaign without a caution.
+    df, truth = make_example_survey(seed=1)
+    df.loc[df["year"] == 2023, "position_m"] += 300.0
+    series = align_survey(_tidy(df))[0]
+    assert series.correlation[2023] < LOW_CORRELATION and series.far_match == {}
+    origin_m, origin_corr = series.origin_match[2023]
+    assert origin_m == pytest.approx(truth.shift_m[2023] - 300.0, abs=0.25)
+    assert origin_corr >= ORIGIN_MATCH
+    (note,) = alignment_notes(series)
+    assert note.endswith(f"--campaign-offset 2023:{origin_m:.2f}")
+    given = align_survey(_tidy(df), known_shift_m={2023: round(origin_m, 2)})[0]
+    assert alignment_notes(given) == [] and compared_length_m(given, 2023) > 290.0
+
+
+def test_half_a_campaign_of_unrelated_texture_is_doubtful_and_not_placed():
+    # The same half replaced by rounded noise: nothing in it matches anywhere.
+    df, _ = make_example_survey(seed=1)
+    other = (df["year"] == 2023) & (df["position_m"] >= 300.0)
+    noise = np.round(10.9 + np.random.default_rng(0).normal(0.0, 0.1, other.sum()), 1)
+    df.loc[other, "avg_thickness_mm"] = noise
+    df.loc[other, "min_thickness_mm"] = noise - 0.1
+    series = align_survey(_tidy(df[(df["year"] != 2023) | other]))[0]
+    assert series.origin_match == {} and doubtful_years(series) == [2023]
     (note,) = alignment_notes(series)
     assert "correlates only" in note and "doubtful" in note
 

@@ -28,6 +28,7 @@ from cwa.analysis.correlation import (
     correlation_by_lag,
     detrended,
     estimate_shift,
+    overlap_correlation_by_lag,
     peak_shift,
     runner_up,
 )
@@ -41,6 +42,16 @@ DEFAULT_MAX_SHIFT_M = 10.0
 #: 0.85–0.89 at their offsets (0.70–0.89 on 32 example surveys: eight seeds, four sets
 #: of offsets), and one moved 12 m beyond a ±10 m search only 0.10 inside it.
 FAR_MATCH_MARGIN = 0.2
+#: A campaign that correlates below this at the offset found is searched for over every
+#: offset at which it shares ORIGIN_MIN_OVERLAP_M [m] or more with the reference (its
+#: positions may count from another origin, hundreds of metres off) ...
+ORIGIN_SEARCH_BELOW = 0.3
+ORIGIN_MIN_OVERLAP_M = 150.0
+#: ... and named where it correlates this well, normalised over the overlap: campaigns of
+#: ten example surveys moved by 150, 250 and 350 m correlate 0.87–0.92 at their offset;
+#: campaigns of other example surveys (other irregularities) reach at most 0.68 at any
+#: offset with 150 m or more in common.
+ORIGIN_MATCH = 0.75
 #: A given offset whose correlation is this much below the estimate's is named (a typo,
 #: a sign): on the fifteen trial surveys the estimate beats the true offsets by at most
 #: 0.145, where heavy one-way wear moves the pattern (docs/noise-floor.md §1).
@@ -121,12 +132,17 @@ class AlignedSeries:
         :data:`FAR_MATCH_MARGIN`) with their positions reversed: the ``C`` [m] for which
         ``C − position`` puts them on the reference grid, and its correlation (a run
         measured the other way, its distance counted from the far end).
+    origin_match : dict of int to (float, float)
+        Estimated campaigns correlating below :data:`ORIGIN_SEARCH_BELOW` that match the
+        reference by :data:`ORIGIN_MATCH` or more (normalised over the overlap) at an
+        offset beyond the reach of the far search, a quarter of the grid: that offset
+        [m] and its correlation (positions counted from another origin).
     given_mismatch : dict of int to (float, float)
         Campaigns of ``given_years`` whose estimated offset correlates better than the
         given one by :data:`GIVEN_MISMATCH_MARGIN`: the estimate [m] and its correlation.
     given_distance : dict of int to (float, float, float, float)
-        Other campaigns of ``given_years`` whose given offset lies farther from the
-        estimate than a worn pattern moving along the wire explains
+        Other campaigns of ``given_years`` whose given offset, within the search, lies
+        farther from the estimate than a worn pattern moving along the wire explains
         (:data:`GIVEN_DISTANCE_M_PER_MM`): the estimate [m], its correlation, the
         distance allowed [m] and the campaign's mean loss since the reference [mm].
     ambiguous_match : dict of int to (float, float)
@@ -165,6 +181,7 @@ class AlignedSeries:
     given_years: tuple[int, ...] = ()
     far_match: dict = field(default_factory=dict)
     mirror_match: dict = field(default_factory=dict)
+    origin_match: dict = field(default_factory=dict)
     flat_years: tuple[int, ...] = ()
     given_mismatch: dict = field(default_factory=dict)
     given_distance: dict = field(default_factory=dict)
@@ -315,6 +332,7 @@ def align_series(
     corr: dict[int, float] = {}
     far: dict[int, tuple[float, float]] = {}
     mirror: dict[int, tuple[float, float]] = {}
+    origin: dict[int, tuple[float, float]] = {}
     mismatch: dict[int, tuple[float, float]] = {}
     given_estimate: dict[int, tuple[float, float]] = {}
     ambiguous: dict[int, tuple[float, float]] = {}
@@ -342,7 +360,9 @@ def align_series(
             estimate = _refined_shift(prof, pos, y, max_shift_m)
             if estimate[1] >= corr[y] + GIVEN_MISMATCH_MARGIN:
                 mismatch[y] = estimate
-            elif not _flat(prof):
+            elif not _flat(prof) and abs(known[y]) <= max_shift_m:
+                # Beyond the search the estimate is no yardstick: such an offset is
+                # one a far or origin match suggests, and a typo is caught above.
                 given_estimate[y] = estimate
             continue
         prof, prof_min = resample_to_grid(pos, profile(y), min_by_year[y], ref_grid, dx)
@@ -398,6 +418,12 @@ def align_series(
         back, back_corr = estimate_shift(ref_profile, mirrored, dx, np.inf)
         if back_corr >= max(corr[y], far.get(y, (0.0, -1.0))[1]) + FAR_MATCH_MARGIN:
             mirror[y] = (centre_sum + back, back_corr)
+        elif y not in far and corr[y] < ORIGIN_SEARCH_BELOW:
+            lags, curve = overlap_correlation_by_lag(ref_profile, prof, dx, ORIGIN_MIN_OVERLAP_M)
+            origin_m, origin_corr = peak_shift(lags, curve, dx)
+            beyond = abs(origin_m) > (ref_profile.size // 4) * dx  # the far search's reach
+            if beyond and origin_corr >= max(ORIGIN_MATCH, corr[y] + FAR_MATCH_MARGIN):
+                origin[y] = (origin_m, origin_corr)
 
     lo = min(positions_by_year[int(y)].min() + shift[int(y)] for y in years)
     hi = max(positions_by_year[int(y)].max() + shift[int(y)] for y in years)
@@ -438,6 +464,7 @@ def align_series(
         given_years=tuple(sorted(y for y in known if y != ref_year)),
         far_match={y: (float(a), float(c)) for y, (a, c) in far.items()},
         mirror_match={y: (float(a), float(c)) for y, (a, c) in mirror.items()},
+        origin_match={y: (float(a), float(c)) for y, (a, c) in origin.items()},
         flat_years=tuple(sorted(flat)),
         given_mismatch={y: (float(a), float(c)) for y, (a, c) in mismatch.items()},
         given_distance={y: tuple(float(v) for v in d) for y, d in distance.items()},

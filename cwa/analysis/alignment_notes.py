@@ -61,6 +61,7 @@ def doubtful_years(series: AlignedSeries) -> list[int]:
     }
     low -= set(_nearly_flat(series, low))
     named = set(series.far_match) | set(series.mirror_match) | set(series.given_mismatch)
+    named |= set(series.origin_match)
     return sorted(named | set(series.given_distance) | low)
 
 
@@ -121,8 +122,22 @@ def alignment_notes(series: AlignedSeries) -> list[str]:
                 else f" (which moves the {year} campaign of every section)"
             )
         )
+    for year, (origin_m, origin_corr) in sorted(series.origin_match.items()):
+        notes.append(
+            f"alignment of {year}: its texture matches the {series.reference_year} campaign "
+            f"{origin_m:+.2f} m away (correlation {origin_corr:.2f} over the stretch they "
+            f"then share), where the ±{series.max_shift_m:g} m searched found at best "
+            f"{series.correlation[year]:.2f}: its positions probably count from another "
+            "origin; its losses and irregularities are then wrong. Rerun with "
+            f"--campaign-offset {year}:{origin_m:.2f}"
+            + (
+                ""
+                if series.section == "all"
+                else f" (which moves the {year} campaign of every section)"
+            )
+        )
     named = set(series.far_match) | set(series.mirror_match) | set(series.given_mismatch)
-    named |= set(series.given_distance)
+    named |= set(series.given_distance) | set(series.origin_match)
     doubtful = doubtful_years(series)
     if series.reference_year in series.flat_years:
         estimated = [y for y in doubtful if y not in named]

@@ -136,6 +136,47 @@ def correlation_by_lag(
     return lags, full[lags % size] / norm
 
 
+def overlap_correlation_by_lag(
+    reference_mm: np.ndarray,
+    other_mm: np.ndarray,
+    sampling_interval_m: float,
+    min_overlap_m: float,
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """Every lag [bins] of the grid and the correlation of the detrended profiles there,
+    normalised over that lag's overlap of their measured bins alone; -1 at lags whose
+    overlap is shorter than ``min_overlap_m`` [m] (None if either has no texture).
+
+    :func:`correlation_by_lag` normalises every lag by one constant, so that of two
+    near-equal matches the smaller offset, as GPS errors are, wins. This one weighs lags
+    of any overlap alike: it is for a campaign whose positions count from another
+    origin, hundreds of metres off, which overlaps the reference in part.
+    """
+    ref = detrended(reference_mm, sampling_interval_m)
+    oth = detrended(other_mm, sampling_interval_m)
+    has_ref = np.isfinite(reference_mm).astype(float)
+    has_oth = np.isfinite(other_mm).astype(float)
+    n = ref.size
+    lags = np.arange(-(n - 1), n)
+    if not (np.any(ref) and np.any(oth)):
+        return lags, None
+    size = 1 << int(np.ceil(np.log2(2 * n)))
+
+    def by_lag(a, b):  # sum_i a[i + L] * b[i] for every lag L
+        full = np.fft.irfft(np.fft.rfft(a, size) * np.conj(np.fft.rfft(b, size)), size)
+        return full[lags % size]
+
+    products = by_lag(ref, oth)
+    ref_energy = by_lag(ref * ref, has_oth)
+    oth_energy = by_lag(has_ref, oth * oth)
+    overlap_m = by_lag(has_ref, has_oth) * sampling_interval_m
+    # FFT round-off leaves tiny energies where a window holds none
+    ok = (overlap_m >= min_overlap_m - 0.5 * sampling_interval_m) & (ref_energy > 1e-12)
+    ok &= oth_energy > 1e-12
+    corr = np.full(lags.size, -1.0)
+    corr[ok] = products[ok] / np.sqrt(ref_energy[ok] * oth_energy[ok])
+    return lags, corr
+
+
 def runner_up(
     lags: np.ndarray, corr: np.ndarray | None, sampling_interval_m: float, exclusion_m: float
 ) -> tuple[float, float, float] | None:
