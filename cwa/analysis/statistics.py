@@ -159,8 +159,9 @@ def yearly_statistics(series: AlignedSeries, kinds=("avg", "min")) -> list[BoxSt
 
 
 def _shared_stretch_m(reported, sampling_interval_m: float) -> tuple[float, float]:
-    """From the last first bin to the first last bin [m] of the campaigns that have
-    values (their bins' edges); the whole line where they share none."""
+    """The stretch [m] every campaign with values measured: from the latest of their
+    first bins to the earliest of their last (bin edges); the whole line where they
+    share none."""
     spans = [(p[ok].min(), p[ok].max()) for p, v in reported if (ok := np.isfinite(v)).any()]
     half = 0.5 * sampling_interval_m
     if spans:
