@@ -263,7 +263,7 @@ def test_a_spot_the_latest_campaign_left_out_keeps_the_year_it_was_measured():
     severe, soon = _at(found, 3.5), _at(found, 300.0)
     assert severe.measured_year == 2023 and soon.measured_year == 2024
     assert severe.min_thickness_mm == np.nanmin(mn[2, :20])
-    assert severe.min_thickness_by_year_mm[2024] != severe.min_thickness_by_year_mm[2024]  # NaN
+    assert np.isnan(severe.min_thickness_by_year_mm[2024])
     full = _at(
         find_irregularities(surveys.position_m, surveys.years, surveys.min_thickness_mm), 3.5
     )

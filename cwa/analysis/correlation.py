@@ -112,6 +112,14 @@ def peak_shift(
     return float((lags[k] + frac) * sampling_interval_m), float(corr[k])
 
 
+def _sums_by_lag(a: np.ndarray, b: np.ndarray, lags: np.ndarray) -> np.ndarray:
+    """sum_i a[i + L] * b[i] over the overlap, for every lag L of ``lags`` [bins] (FFT
+    cross-correlation, padded so that no lag wraps round)."""
+    size = 1 << int(np.ceil(np.log2(2 * a.size)))
+    full = np.fft.irfft(np.fft.rfft(a, size) * np.conj(np.fft.rfft(b, size)), size)
+    return full[lags % size]
+
+
 def correlation_by_lag(
     reference_mm: np.ndarray, other_mm: np.ndarray, sampling_interval_m: float, max_shift_m: float
 ) -> tuple[np.ndarray, np.ndarray | None]:
@@ -129,11 +137,7 @@ def correlation_by_lag(
     norm = np.sqrt(_reference_energy(ref, other_mm, max_lag) * np.sum(oth * oth))
     if norm <= 0.0:
         return lags, None
-    # FFT cross-correlation c[L] = sum_i ref[i + L] * oth[i] over the overlap.
-    size = 1 << int(np.ceil(np.log2(2 * n)))
-    spec = np.fft.rfft(ref, size) * np.conj(np.fft.rfft(oth, size))
-    full = np.fft.irfft(spec, size)
-    return lags, full[lags % size] / norm
+    return lags, _sums_by_lag(ref, oth, lags) / norm
 
 
 def overlap_correlation_by_lag(
@@ -159,16 +163,10 @@ def overlap_correlation_by_lag(
     lags = np.arange(-(n - 1), n)
     if not (np.any(ref) and np.any(oth)):
         return lags, None
-    size = 1 << int(np.ceil(np.log2(2 * n)))
-
-    def by_lag(a, b):  # sum_i a[i + L] * b[i] for every lag L
-        full = np.fft.irfft(np.fft.rfft(a, size) * np.conj(np.fft.rfft(b, size)), size)
-        return full[lags % size]
-
-    products = by_lag(ref, oth)
-    ref_energy = by_lag(ref * ref, has_oth)
-    oth_energy = by_lag(has_ref, oth * oth)
-    overlap_m = by_lag(has_ref, has_oth) * sampling_interval_m
+    products = _sums_by_lag(ref, oth, lags)
+    ref_energy = _sums_by_lag(ref * ref, has_oth, lags)
+    oth_energy = _sums_by_lag(has_ref, oth * oth, lags)
+    overlap_m = _sums_by_lag(has_ref, has_oth, lags) * sampling_interval_m
     # FFT round-off leaves tiny energies where a window holds none
     ok = (overlap_m >= min_overlap_m - 0.5 * sampling_interval_m) & (ref_energy > 1e-12)
     ok &= oth_energy > 1e-12
