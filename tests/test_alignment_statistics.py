@@ -6,18 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from cwa.analysis.alignment import (
-    AMBIGUITY_EXCLUSION_M,
-    AMBIGUITY_MARGIN,
-    FAR_MATCH_MARGIN,
-    GIVEN_DISTANCE_BASE_M,
-    GIVEN_DISTANCE_M_PER_MM,
-    GIVEN_MISMATCH_MARGIN,
-    ORIGIN_MATCH,
-    align_survey,
-    compared_length_m,
-    texture_rms_mm,
-)
+from cwa.analysis.alignment import align_survey, compared_length_m, texture_rms_mm
 from cwa.analysis.alignment_notes import (
     LOW_CORRELATION,
     NEAR_FLAT_MM,
@@ -27,6 +16,15 @@ from cwa.analysis.alignment_notes import (
 )
 from cwa.analysis.correlation import correlation_at_zero_lag, correlation_by_lag
 from cwa.analysis.grid import resample_to_grid
+from cwa.analysis.placement import (
+    AMBIGUITY_EXCLUSION_M,
+    AMBIGUITY_MARGIN,
+    FAR_MATCH_MARGIN,
+    GIVEN_DISTANCE_BASE_M,
+    GIVEN_DISTANCE_M_PER_MM,
+    GIVEN_MISMATCH_MARGIN,
+    ORIGIN_MATCH,
+)
 from cwa.analysis.statistics import box_statistics, trend, yearly_statistics
 from cwa.errors import InputError
 from cwa.example_data import make_example_survey

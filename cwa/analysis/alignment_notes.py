@@ -13,7 +13,8 @@ from __future__ import annotations
 
 import math
 
-from cwa.analysis.alignment import EDGE_M, AlignedSeries, compared_length_m, texture_rms_mm
+from cwa.analysis.alignment import AlignedSeries, compared_length_m, texture_rms_mm
+from cwa.analysis.placement import EDGE_M
 
 #: Below this correlation at the offset used, a campaign's offset is reported as
 #: doubtful: campaigns of one wire correlate 0.72–0.98 on the trial surveys and
