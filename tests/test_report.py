@@ -321,7 +321,7 @@ def test_a_spot_the_latest_campaign_left_out_is_reported_with_its_year(survey_cs
     path = tmp_path / "part.csv"
     part.to_csv(path, index=False)
     out = tmp_path / "r"
-    argv = ["report", str(path), *GEOMETRY, "--figures", "0", "--out", str(out), "--quiet"]
+    argv = ["report", str(path), *GEOMETRY, "--figures", "1", "--out", str(out), "--quiet"]
     assert main(argv) == 0
     html = _report_text(out)
     actions = html[html.index('<section id="actions"') : html.index('<section id="condition"')]
@@ -329,6 +329,17 @@ def test_a_spot_the_latest_campaign_left_out_is_reported_with_its_year(survey_cs
     assert "1 thickness has a year in brackets" in actions
     # and the condition section says whose "now" its thickness table gives
     assert "The 2024 campaign measured 10" in html
+    # and its statistics per campaign count the bins measured, which the missing bins
+    # (gaps inside a campaign) do not show
+    table = html[html.index("statistics per campaign") :]
+    table = table[: table.index("</table>")]
+    header = re.findall(r"<th>(.*?)</th>", table[: table.index("</thead>")])
+    rows = [re.findall(r"<td[^>]*>(.*?)</td>", r) for r in table.split("<tr>")[2:]]
+    measured = {(r[0], r[1]): int(r[header.index("measured [bins]")]) for r in rows}
+    for (year, kind), n in measured.items():
+        column = {"avg": "avg_thickness_mm", "min": "min_thickness_mm"}[kind]
+        assert n == part.loc[part["year"] == int(year), column].notna().sum()
+    assert measured[("2024", "avg")] < 0.9 * measured[("2023", "avg")]
     plain = tmp_path / "p"
     argv = ["report", str(survey_csv), *GEOMETRY, "--figures", "0", "--out", str(plain), "--quiet"]
     assert main(argv) == 0

@@ -146,8 +146,9 @@ def _part_of_the_line_notes(findings) -> list[Paragraph]:
         where = f"Section {series_name(f)}: the" if len(findings) > 1 else "The"
         out.append(
             Paragraph(
-                f"{where} {int(series.years[-1])} campaign measured {latest[0]:.1f}–"
-                f"{latest[1]:.1f} m of the {lo:.1f}–{hi:.1f} m the campaigns cover: its mean "
+                f"{where} {int(series.years[-1])} campaign measured "
+                f"{fmt_fixed(latest[0], 1)} to {fmt_fixed(latest[1], 1)} m of the "
+                f"{fmt_fixed(lo, 1)} to {fmt_fixed(hi, 1)} m the campaigns cover: its mean "
                 "and lowest now are of that stretch, and the lowest value's trend is taken "
                 "on the stretch every campaign measured."
             )
@@ -203,6 +204,8 @@ def _condition_section(findings, with_figures, settings) -> Section:
                 fmt_fixed(s.median_mm, 2),
                 fmt_fixed(s.q3_mm, 2),
                 str(s.n_outliers),
+                # a campaign of part of the line shows here, not as missing bins
+                str(s.n_bins),
                 str(s.n_missing),
             ]
             for s in sorted(f.yearly, key=lambda s: (s.kind, s.year))
@@ -221,6 +224,7 @@ def _condition_section(findings, with_figures, settings) -> Section:
                     "median [mm]",
                     "Q3 [mm]",
                     "outliers [bins]",
+                    "measured [bins]",
                     "missing [bins]",
                 ],
                 rows,
