@@ -529,10 +529,19 @@ def test_the_lowest_value_of_a_survey_whose_latest_campaign_measured_part_of_the
     part = df[(df["year"] < 2024) | (df["position_m"] >= 300.0)]
     cut = df[df["position_m"] >= 300.0]
     for kind in ("avg", "min"):
-        low = trend(align_survey(_tidy(part))[0], kind).lowest_value_loss
+        on_part = trend(align_survey(_tidy(part))[0], kind)
+        low = on_part.lowest_value_loss
         expected = trend(align_survey(_tidy(cut))[0], kind).lowest_value_loss
         assert low.rate_mm_per_year == pytest.approx(expected.rate_mm_per_year, abs=1e-9)
         assert low.rate_mm_per_year > 0.1
+        # and the trend says which stretch (the campaigns' offsets move its ends by up
+        # to 1.7 m); a survey whose campaigns each measured all of theirs names none,
+        # though their offsets of up to 3 m apart move their ends
+        lo, hi = on_part.lowest_stretch_m
+        assert 298.0 < lo < 302.0 and 597.0 < hi < 602.0
+        assert on_part.to_dict()["lowest_value_stretch_m"] == [lo, hi]
+        assert trend(align_survey(_tidy(cut))[0], kind).lowest_stretch_m is None
+        assert trend(align_survey(_tidy(df))[0], kind).to_dict()["lowest_value_stretch_m"] is None
 
 
 def test_single_campaign_trend_is_undefined():

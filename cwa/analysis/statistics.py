@@ -105,6 +105,10 @@ class Trend:
 
     ``mean_mm`` and ``lowest_mm`` are the values fitted, one per campaign [mm] (NaN
     where a campaign has none): the mean over the common bins and the lowest value.
+    ``lowest_stretch_m`` is the stretch [m] the lowest values are taken on where some
+    campaign measured only part of the line (the stretch every campaign measured); None
+    where they are each campaign's over all its bins (each measured the whole line, or
+    the campaigns share no stretch).
     """
 
     kind: str
@@ -113,6 +117,7 @@ class Trend:
     n_common_bins: int
     mean_mm: tuple[float, ...] = ()
     lowest_mm: tuple[float, ...] = ()
+    lowest_stretch_m: tuple[float, float] | None = None
 
     def to_dict(self) -> dict:
         def ci(fit: RateFit):
@@ -129,6 +134,9 @@ class Trend:
             "lowest_value_loss_rate_mm_per_year": rate(self.lowest_value_loss),
             "lowest_value_loss_rate_ci95": ci(self.lowest_value_loss),
             "n_common_bins": self.n_common_bins,
+            "lowest_value_stretch_m": (
+                None if self.lowest_stretch_m is None else list(self.lowest_stretch_m)
+            ),
             "note": self.mean_loss.note,
         }
 
@@ -158,17 +166,23 @@ def yearly_statistics(series: AlignedSeries, kinds=("avg", "min")) -> list[BoxSt
     return out
 
 
-def _shared_stretch_m(reported, sampling_interval_m: float) -> tuple[float, float]:
+def _shared_stretch_m(
+    reported, sampling_interval_m: float, offset_spread_m: float
+) -> tuple[tuple[float, float], bool]:
     """The stretch [m] every campaign with values measured: from the latest of their
-    first bins to the earliest of their last (bin edges); the whole line where they
-    share none."""
+    first bins to the earliest of their last (bin edges), the whole line where they
+    share none; and whether some campaign measured well beyond it (more than two bins
+    beyond ``offset_spread_m``, by which the campaigns' offsets move their ends)."""
     spans = [(p[ok].min(), p[ok].max()) for p, v in reported if (ok := np.isfinite(v)).any()]
     half = 0.5 * sampling_interval_m
     if spans:
         lo, hi = max(a for a, _ in spans) - half, min(b for _, b in spans) + half
         if lo <= hi:
-            return lo, hi
-    return -np.inf, np.inf
+            starts, ends = [a for a, _ in spans], [b for _, b in spans]
+            beyond_m = max(max(starts) - min(starts), max(ends) - min(ends))
+            partial = beyond_m > offset_spread_m + 2.0 * sampling_interval_m
+            return (float(lo), float(hi)), partial
+    return (-np.inf, np.inf), False
 
 
 def trend(series: AlignedSeries, kind: str) -> Trend:
@@ -190,7 +204,8 @@ def trend(series: AlignedSeries, kind: str) -> Trend:
     # its own lowest value, not the line's (with the 8.3 mm spot left out of the latest,
     # the lowest value of the example survey "fell" by -0.09 mm/year).
     reported = [_reported(series, int(y), kind) for y in series.years]
-    lo, hi = _shared_stretch_m(reported, series.sampling_interval_m)
+    spread_m = max(series.shift_m.values()) - min(series.shift_m.values())
+    (lo, hi), partial = _shared_stretch_m(reported, series.sampling_interval_m, spread_m)
     lows = np.full(len(reported), np.nan)
     for k, (pos, values) in enumerate(reported):
         there = values[(pos >= lo) & (pos <= hi)]
@@ -204,4 +219,5 @@ def trend(series: AlignedSeries, kind: str) -> Trend:
         n_common_bins=int(common.sum()),
         mean_mm=tuple(float(m) for m in means),
         lowest_mm=tuple(float(v) for v in lows),
+        lowest_stretch_m=(lo, hi) if partial else None,
     )

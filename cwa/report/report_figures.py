@@ -98,7 +98,9 @@ def wear_trends(f: SeriesFindings, planning_horizon_years: float) -> plt.Figure:
     """Yearly mean and lowest thickness with the fitted loss rates and the threshold.
 
     Points: the values fitted, per campaign (the mean over the bins measured in every
-    campaign; the lowest value over all bins; renewed wire's predecessor left out).
+    campaign; the lowest value over all bins, or over the stretch every campaign
+    measured where some measured part of the line; renewed wire's predecessor left
+    out).
     Lines: the fitted trends, extended ``planning_horizon_years`` beyond the latest
     campaign.
     """
@@ -130,7 +132,12 @@ def wear_trends(f: SeriesFindings, planning_horizon_years: float) -> plt.Figure:
                     label=f"{fit.rate_mm_per_year:.3f} mm/year",
                 )
         ax.axhline(f.threshold_mm, color="#c0392b", lw=0.9, ls="--", label="limit")
-        ax.set_title(f"{what} per campaign", fontsize=9)
+        title = f"{what} per campaign"
+        if fit_name == "lowest_value_loss" and any(
+            f.trends[kind].lowest_stretch_m is not None for kind in f.kinds
+        ):
+            title = "lowest on the stretch every campaign measured"
+        ax.set_title(title, fontsize=9)
         ax.set_xlabel("year", fontsize=8)
         ax.set_ylabel("thickness [mm]", fontsize=8)
         ax.tick_params(labelsize=7)
