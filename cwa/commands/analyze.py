@@ -256,8 +256,12 @@ def _summary(findings, out_dir: Path, seconds: float) -> None:
         t = f.trends.get("avg") or next(iter(f.trends.values()))
         rate = t.mean_loss.rate_mm_per_year
         if rate == rate:
+            on = ""
+            if t.lowest_stretch_m is not None:
+                # a campaign of part of the line: the lowest values are of what all share
+                on = f" on {t.lowest_stretch_m[0]:.1f} to {t.lowest_stretch_m[1]:.1f} m"
             print(
-                f"  {_where(f)}mean loss {rate:.3f} mm/year; lowest value falls "
+                f"  {_where(f)}mean loss {rate:.3f} mm/year; lowest value{on} falls "
                 f"{t.lowest_value_loss.rate_mm_per_year:.3f} mm/year ({t.kind})"
             )
     for f, i in urgent[:15]:
