@@ -10,6 +10,7 @@ extracted.
 from __future__ import annotations
 
 import textwrap
+from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
@@ -28,6 +29,8 @@ BOLD_CHAR_EM = 0.64
 TABLE_FONT_PT = 7.0
 MIN_TABLE_FONT_PT = 4.5
 TEXT_FONT_PT = 9.0
+#: Narrowest a text column is wrapped to [characters] before a table shrinks.
+WRAP_MIN_CHARS = 40
 
 
 class _TextPages:
@@ -95,38 +98,24 @@ class _TextPages:
 
     def table(self, t: Table) -> None:
         rows = t.rows or [["none"] + [""] * (len(t.columns) - 1)]
-        bold = BOLD_CHAR_EM / CHAR_EM
-        # Each column as wide as its longest cell and its header's longest word (headers
-        # are bold and wrap at word boundaries, to at least 8 characters per line).
-        widths = [
-            max(
-                [len(r[j]) for r in rows]
-                + [bold * max(len(word) for word in c.split()), min(bold * len(c), 8)]
-            )
-            + 2
-            for j, c in enumerate(t.columns)
-        ]
-        size = min(TABLE_FONT_PT, self.width * 72 / (sum(widths) * CHAR_EM))
-        size = max(size, MIN_TABLE_FONT_PT)
+        layout = table_layout(t.columns, rows, self.width)
+        size = layout.size_pt
         char_in = size * CHAR_EM / 72
         xs = [MARGIN_IN]
-        for w in widths[:-1]:
+        for w in layout.widths_chars[:-1]:
             xs.append(xs[-1] + w * char_in)
-        header = [
-            textwrap.wrap(c, max(int((w - 2) / bold), 1), break_long_words=False) or [""]
-            for c, w in zip(t.columns, widths, strict=True)
-        ]
-        n_head = max(len(h) for h in header)
-        row_h = size * LINE_SPACING / 72
+        n_head = max(len(h) for h in layout.header_lines)
+        line_h = size * LINE_SPACING / 72
 
         def draw_header():
-            self._room(row_h * (n_head + 1))
-            for x, lines in zip(xs, header, strict=True):
+            self._room(line_h * (n_head + 1))
+            for x, lines in zip(xs, layout.header_lines, strict=True):
                 self._put(x, "\n".join(lines), size, weight="bold", linespacing=1.1)
-            self.y -= row_h * n_head + 0.02
+            self.y -= line_h * n_head + 0.02
+            right_in = MARGIN_IN + sum(layout.widths_chars) * char_in
             self.fig.add_artist(
                 Line2D(
-                    [MARGIN_IN / A4_IN[0], (MARGIN_IN + sum(widths) * char_in) / A4_IN[0]],
+                    [MARGIN_IN / A4_IN[0], right_in / A4_IN[0]],
                     [self.y / A4_IN[1]] * 2,
                     lw=0.5,
                     color="0.3",
@@ -136,21 +125,81 @@ class _TextPages:
 
         # keep the caption with the header and the first rows: a caption alone at the foot
         # of a page reads as belonging to nothing
+        first = sum(max(len(c) for c in r) for r in layout.cell_lines[:3])
         self._room(
             self._paragraph_height(t.caption, TEXT_FONT_PT, bold=True)
-            + row_h * (n_head + 1 + min(len(rows), 3))
+            + line_h * (n_head + 1 + first)
         )
         self.paragraph(t.caption, TEXT_FONT_PT, weight="bold")
         draw_header()
-        for row in rows:
+        for cells in layout.cell_lines:
+            row_h = line_h * max(len(c) for c in cells)
             if self.y - row_h < MARGIN_IN + 0.3:
                 self.new_page()
                 self.paragraph(f"{t.caption} (continued)", TEXT_FONT_PT, weight="bold")
                 draw_header()
-            for x, cell in zip(xs, row, strict=True):
-                self._put(x, cell, size)
+            for x, lines in zip(xs, cells, strict=True):
+                self._put(x, "\n".join(lines), size, linespacing=LINE_SPACING)
             self.y -= row_h
         self.y -= 0.15
+
+
+@dataclass(frozen=True)
+class TableLayout:
+    """How a table is set: font size [pt], column widths [characters of CHAR_EM], and
+    the lines of each header and cell."""
+
+    size_pt: float
+    widths_chars: list[float]
+    header_lines: list[list[str]]
+    cell_lines: list[list[list[str]]]
+
+
+def table_layout(columns: list[str], rows: list[list[str]], width_in: float) -> TableLayout:
+    """Column widths, font size and line breaks of a table ``width_in`` [in] wide.
+
+    Each column is as wide as its longest cell and its header's longest word (headers
+    are bold and wrap at word boundaries, to at least 8 characters per line). A table
+    too wide for the page at TABLE_FONT_PT first wraps its text columns (those wider
+    than WRAP_MIN_CHARS) at word boundaries, the widest first, down to WRAP_MIN_CHARS
+    each: a column of sentences (the analysis notes) then reads at the table's size
+    instead of shrinking the whole table past legibility and off the page. What still
+    does not fit shrinks, to MIN_TABLE_FONT_PT at the least, as a table of many numeric
+    columns does.
+    """
+    bold = BOLD_CHAR_EM / CHAR_EM
+    natural = [
+        max(
+            [len(r[j]) for r in rows]
+            + [bold * max(len(word) for word in c.split()), min(bold * len(c), 8)]
+        )
+        + 2
+        for j, c in enumerate(columns)
+    ]
+    room_chars = width_in * 72 / (TABLE_FONT_PT * CHAR_EM)
+    widths = list(natural)
+    if sum(widths) > room_chars:
+        # the widest columns give way first, all down to one cap (water-filling)
+        cap = max(widths)
+        while cap > WRAP_MIN_CHARS and sum(min(w, cap) for w in widths) > room_chars:
+            cap -= 1
+        widths = [min(w, cap) if w > WRAP_MIN_CHARS else w for w in widths]
+    size = min(TABLE_FONT_PT, width_in * 72 / (sum(widths) * CHAR_EM))
+    size = max(size, MIN_TABLE_FONT_PT)
+    header = [
+        textwrap.wrap(c, max(int((w - 2) / bold), 1), break_long_words=False) or [""]
+        for c, w in zip(columns, widths, strict=True)
+    ]
+    cells = [
+        [
+            [cell]
+            if len(cell) <= w - 2
+            else textwrap.wrap(cell, int(w - 2), break_on_hyphens=False) or [""]
+            for cell, w in zip(row, widths, strict=True)
+        ]
+        for row in rows
+    ]
+    return TableLayout(size, widths, header, cells)
 
 
 def write_pdf(report: Report, path: str | Path) -> int:
