@@ -21,8 +21,9 @@ from cwa.analysis.alignment import (
     align_survey,
 )
 from cwa.analysis.alignment_notes import alignment_notes
+from cwa.analysis.campaign_spectra import SpectrumFindings, campaign_spectrum, growth_spectra
 from cwa.analysis.emerging import EmergingComponent, emerging_components
-from cwa.analysis.gaps import DEFAULT_MAX_GAP_M, bridge_gaps, fill_short_gaps
+from cwa.analysis.gaps import DEFAULT_MAX_GAP_M, fill_short_gaps
 from cwa.analysis.irregularities import Irregularity, find_irregularities
 from cwa.analysis.renewal import (
     Renewal,
@@ -31,15 +32,7 @@ from cwa.analysis.renewal import (
     replaced_note,
     series_renewals,
 )
-from cwa.analysis.spectrum import (
-    DEFAULT_MAX_ORDER,
-    ARSpectrum,
-    SpectralPeak,
-    WelchSpectrum,
-    ar_spectrum,
-    spectral_peaks,
-    welch_spectrum,
-)
+from cwa.analysis.spectrum import DEFAULT_MAX_ORDER
 from cwa.analysis.statistics import BoxStatistics, Trend, trend, yearly_statistics
 from cwa.analysis.wavelet import Scalogram, scalogram
 from cwa.wire import DEFAULT_WIRE_TYPE, replacement_threshold_mm, wire_type
@@ -49,8 +42,6 @@ KINDS = ("avg", "min")
 #: renewed wire, a campaign read thicker): said on the terminal and in the report's
 #: caution box, not only in the list of notes.
 CAUTION_PREFIXES = ("alignment of", "wire renewed", "thicker reading")
-#: Spectra need this many samples at least after bridging gaps.
-MIN_SPECTRAL_SAMPLES = 64
 
 
 @dataclass(frozen=True)
@@ -99,21 +90,6 @@ class AnalysisSettings:
 
 
 @dataclass
-class SpectrumFindings:
-    """Spectra of one campaign and kind, with how the gaps were handled."""
-
-    year: int
-    kind: str
-    ar: ARSpectrum
-    welch: WelchSpectrum
-    peaks: list[SpectralPeak]
-    n_bridged: int
-    n_dropped: int
-    start_m: float
-    end_m: float
-
-
-@dataclass
 class SeriesFindings:
     """Everything ``cwa analyze`` found on one (section, wire) series."""
 
@@ -128,6 +104,10 @@ class SeriesFindings:
     threshold_mm: float
     warnings: list[str] = field(default_factory=list)
     renewals: list[Renewal] = field(default_factory=list)
+    #: by kind, each campaign's spectrum on the stretch every campaign's covers, where
+    #: their own spectra span different stretches (band power is compared on these;
+    #: :func:`cwa.analysis.campaign_spectra.growth_spectra`)
+    growth_spectra: dict[str, list[SpectrumFindings]] = field(default_factory=dict)
 
     @property
     def section(self) -> str:
@@ -145,42 +125,10 @@ def _spectra(series: AlignedSeries, kind: str, settings: AnalysisSettings, notes
         values = series.thickness(kind)[i]
         if not np.isfinite(values).any():
             continue
-        bridged = bridge_gaps(values, dx, settings.max_gap_m)
-        if bridged.values.size < MIN_SPECTRAL_SAMPLES:
-            notes.append(
-                f"{year} {kind}: longest stretch without gaps over {settings.max_gap_m:g} m has "
-                f"{bridged.values.size} bins; no spectrum"
-            )
+        found = campaign_spectrum(series, int(year), kind, values, settings, notes)
+        if found is None:
             continue
-        if bridged.n_dropped:
-            notes.append(
-                f"{year} {kind}: spectra use {series.position_m[bridged.start]:.1f}–"
-                f"{series.position_m[bridged.stop - 1]:.1f} m (gaps over "
-                f"{settings.max_gap_m:g} m elsewhere; {bridged.n_dropped} bins left out)"
-            )
-        ar = ar_spectrum(bridged.values, dx, max_order=settings.max_ar_order)
-        if ar.order >= 0.9 * ar.orders[-1]:
-            notes.append(
-                f"{year} {kind}: AIC is lowest at order {ar.order}, near the largest searched "
-                f"({ar.orders[-1]}): a lower minimum may lie beyond it (--max-ar-order searches "
-                "further, up to a third of the bins), and an order this high may over-fit a "
-                "nearly periodic profile; see the NAIC figure"
-            )
-        wl = welch_spectrum(bridged.values, dx)
-        peaks = spectral_peaks(ar, settings.span_m, settings.dropper_spacing_m)
-        spectra.append(
-            SpectrumFindings(
-                int(year),
-                kind,
-                ar,
-                wl,
-                peaks,
-                bridged.n_bridged,
-                bridged.n_dropped,
-                float(series.position_m[bridged.start]),
-                float(series.position_m[bridged.stop - 1]),
-            )
-        )
+        spectra.append(found)
         # Short gaps bridged as for the spectra; longer ones stay NaN and the wavelet
         # code treats them like the ends of the record (cone of influence).
         filled, _ = fill_short_gaps(values, dx, settings.max_gap_m)
@@ -202,10 +150,14 @@ def analyze_series(series: AlignedSeries, kinds: list[str], settings: AnalysisSe
     yearly = yearly_statistics(series, kinds)
     trends = {kind: trend(wire, kind) for kind in kinds}
     spectra, scalos = [], {}
-    emerging = {}
+    emerging, comparable = {}, {}
     for kind in kinds:
         s, sc = _spectra(series, kind, settings, notes)
         spectra += s
+        shared, note = growth_spectra(series, kind, s, settings)
+        if shared is not None:
+            comparable[kind] = shared
+        notes += [note] if note else []
         scalos.update(sc)
         ordered = [sc[(int(y), kind)] for y in series.years if (int(y), kind) in sc]
         years = [int(y) for y in series.years if (int(y), kind) in sc]
@@ -232,6 +184,7 @@ def analyze_series(series: AlignedSeries, kinds: list[str], settings: AnalysisSe
         threshold_mm=threshold,
         warnings=notes,
         renewals=renewals,
+        growth_spectra=comparable,
     )
 
 

@@ -340,12 +340,16 @@ def test_a_spot_the_latest_campaign_left_out_is_reported_with_its_year(survey_cs
         column = {"avg": "avg_thickness_mm", "min": "min_thickness_mm"}[kind]
         assert n == part.loc[part["year"] == int(year), column].notna().sum()
     assert measured[("2024", "avg")] < 0.9 * measured[("2023", "avg")]
+    # and its band powers are compared with the others' where all measured
+    assert "The band powers below are compared on the stretch every campaign" in html
     plain = tmp_path / "p"
-    argv = ["report", str(survey_csv), *GEOMETRY, "--figures", "0", "--out", str(plain), "--quiet"]
+    argv = ["report", str(survey_csv), *GEOMETRY, "--figures", "1", "--out", str(plain), "--quiet"]
     assert main(argv) == 0
     text = _report_text(plain)
+    assert "Why it wears there" in text and "power of the structural bands" in text
     assert "(in 2023)" not in text and "in brackets" not in text
     assert "campaign measured" not in text
+    assert "band powers below are compared" not in text
 
 
 def test_spectrum_peak_labels_of_neighbouring_structures_take_separate_rows():
@@ -367,3 +371,39 @@ def test_spectrum_peak_labels_of_neighbouring_structures_take_separate_rows():
     for r in set(rows.values()):
         xs = sorted(p.frequency_per_m / PSD_MAX_FREQUENCY_PER_M for p, row in placed if row == r)
         assert all(b - a >= _LABEL_MIN_GAP for a, b in zip(xs, xs[1:], strict=False))
+
+
+def test_a_pdf_table_of_sentences_wraps_them_inside_the_page_at_its_own_size():
+    # The analysis notes are sentences of 200 characters: set on one line each they
+    # shrank the table to its smallest font and still ran off the page.
+    from cwa.report.pdf import (
+        A4_IN,
+        CHAR_EM,
+        MARGIN_IN,
+        TABLE_FONT_PT,
+        WRAP_MIN_CHARS,
+        table_layout,
+    )
+
+    width_in = A4_IN[0] - 2 * MARGIN_IN
+    note = (
+        "2021 avg: AIC is lowest at order 99, near the largest searched (100): a lower "
+        "minimum may lie beyond it (--max-ar-order searches further, up to a third of the "
+        "bins), and an order this high may over-fit a nearly periodic profile"
+    )
+    rows = [["all", note], ["all", note.replace("2021", "2022")], ["all", "short"]]
+    layout = table_layout(["series", "note"], rows, width_in)
+    assert layout.size_pt == TABLE_FONT_PT
+    char_in = layout.size_pt * CHAR_EM / 72
+    assert sum(layout.widths_chars) * char_in <= width_in + 1e-9
+    for row, cells in zip(rows, layout.cell_lines, strict=True):
+        for text, lines, w in zip(row, cells, layout.widths_chars, strict=True):
+            assert " ".join(lines) == text  # every word kept, in order
+            assert all(len(line) <= w - 2 for line in lines)
+    assert len(layout.cell_lines[0][1]) >= 2 and layout.cell_lines[2][1] == ["short"]
+    # A table of many short numeric columns still shrinks, unwrapped, as before
+    numbers = [[f"{k}.{j:03d}" for j in range(40)] for k in range(3)]
+    wide = table_layout([f"c{j}" for j in range(40)], numbers, width_in)
+    assert wide.size_pt < TABLE_FONT_PT
+    assert all(len(c) == 1 for cells in wide.cell_lines for c in cells)
+    assert max(wide.widths_chars) < WRAP_MIN_CHARS

@@ -37,6 +37,7 @@ from cwa.report.document import (
 from cwa.report.growth import (
     band_growth,
     change_pct,
+    compared_stretch_m,
     growth_sentences,
     structural_bands,
 )
@@ -262,6 +263,25 @@ def _slug(f: SeriesFindings) -> str:
     return "".join(c if c.isalnum() or c in "-." else "_" for c in text)
 
 
+def _compared_stretch_notes(f: SeriesFindings) -> list[Paragraph]:
+    """Where band power is compared on a stretch shorter than the campaigns' spectra."""
+    stretches = [
+        f"{fmt_fixed(st[0], 1)} to {fmt_fixed(st[1], 1)} m for the {fig_mod.KIND_LABEL[kind]}"
+        for kind in f.kinds
+        if (st := compared_stretch_m(f, kind)) is not None
+    ]
+    if not stretches:
+        return []
+    return [
+        Paragraph(
+            "The band powers below are compared on the stretch every campaign's spectrum "
+            f"covers, {' and '.join(stretches)}: a campaign of part of the line, or one cut "
+            "short by a long gap, holds other irregularities than the whole line. The "
+            "spectra and their peaks are each campaign's own."
+        )
+    ]
+
+
 def _why_section(findings, with_figures, settings) -> Section:
     sec = Section("why", "3. Why it wears there")
     sec.blocks += _figure_cap_note(findings, with_figures)
@@ -295,6 +315,7 @@ def _why_section(findings, with_figures, settings) -> Section:
         for kind in f.kinds:
             sentences += _emerging_sentences(f, kind)
         sec.blocks.append(Paragraph(f"Section {series_name(f)}:"))
+        sec.blocks += _compared_stretch_notes(f)
         sec.blocks += [Paragraph(text) for text in sentences]
         if any(g[2] for g in growth):
             sec.blocks.append(band_table(f, growth))

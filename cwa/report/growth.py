@@ -92,7 +92,8 @@ def structural_bands(
 def band_growth(
     f: SeriesFindings, kind: str, bands: dict[str, tuple[float, float]]
 ) -> tuple[list[int], dict[str, list[float]], dict[str, str]]:
-    """Band power per campaign [mm²] for each band, from the spectra of one kind.
+    """Band power per campaign [mm²] for each band, from the spectra of one kind (on the
+    stretch every campaign's spectrum covers where theirs differ, :func:`compared_stretch_m`).
 
     Returns
     -------
@@ -105,7 +106,8 @@ def band_growth(
         :data:`MIN_BAND_POINTS` points in the band in every campaign (the segments are
         too short for span-scale bands on short sections), else the AR spectrum.
     """
-    items = [s for s in f.spectra if s.kind == kind]
+    # on one stretch of the wire where the campaigns' own spectra span different ones
+    items = f.growth_spectra.get(kind) or [s for s in f.spectra if s.kind == kind]
     years = [s.year for s in items]
     powers, estimator = {}, {}
     for name, (lo, hi) in bands.items():
@@ -120,6 +122,15 @@ def band_growth(
             band_power_mm2(sp.frequency_per_m, sp.psd_mm2_m, (lo, hi)) for sp in spectra
         ]
     return years, powers, estimator
+
+
+def compared_stretch_m(f: SeriesFindings, kind: str) -> tuple[float, float] | None:
+    """The stretch [m] (first and last bin centres) band power of ``kind`` is compared
+    on, where the campaigns' own spectra span different stretches; else None."""
+    shared = f.growth_spectra.get(kind)
+    if not shared:
+        return None
+    return shared[0].start_m, shared[0].end_m
 
 
 def change_pct(p: list[float], k: int) -> float:
