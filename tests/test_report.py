@@ -407,3 +407,37 @@ def test_a_pdf_table_of_sentences_wraps_them_inside_the_page_at_its_own_size():
     assert wide.size_pt < TABLE_FONT_PT
     assert all(len(c) == 1 for cells in wide.cell_lines for c in cells)
     assert max(wide.widths_chars) < WRAP_MIN_CHARS
+
+
+def test_a_scalogram_shows_where_a_campaign_did_not_measure(tmp_path):
+    # The 2024 campaign measured 300-600 m only: its scalogram's 0-300 m is unknown, not
+    # low power, and is painted flat light grey; campaigns with only short dropouts
+    # (bridged before the transform) have no such patch but at the grid's ends their
+    # offsets leave bare (under 2 m), and the title does not mention it then.
+    from matplotlib.colors import to_rgba
+
+    from cwa.report.figures import NOT_MEASURED_COLOUR, scalograms
+    from cwa.survey import read_survey
+
+    df, _ = make_example_survey(seed=3)
+    part = df[(df["year"] < 2024) | (df["position_m"] >= 300.0)]
+    for data, cut in ((part, True), (df, False)):
+        path = tmp_path / f"s{cut}.csv"
+        data.to_csv(path, index=False)
+        f = analyze_survey(read_survey(path), AnalysisSettings())[0]
+        fig = scalograms(f, "avg")
+        assert ("not measured" in fig._suptitle.get_text()) is cut
+        grey = to_rgba(NOT_MEASURED_COLOUR)
+        for ax, year in zip(fig.axes, f.aligned.years, strict=False):
+            patches = [im for im in ax.get_images() if im.cmap(0.5) == grey]
+            assert len(patches) <= 1
+            shown = np.zeros(1, dtype=bool)
+            if patches:
+                shown = np.isfinite(np.asarray(patches[0].get_array(), dtype=float)[0])
+                x = np.linspace(*patches[0].get_extent()[:2], shown.size)
+            if cut and year == 2024:
+                # the unmeasured first half of the line, and nothing after it
+                assert shown[x < 295.0].all() and not shown[(x > 305.0) & (x < 598.0)].any()
+            elif patches:
+                assert not shown[(x > 2.0) & (x < 598.0)].any()
+        fig.clear()

@@ -379,8 +379,8 @@ def _why_section(findings, with_figures, settings) -> Section:
                         fig_mod.scalograms(f, kind),
                         f"Morlet scalograms of the {fig_mod.KIND_LABEL[kind]}: white contour "
                         f"{SIGNIFICANCE_LEVEL:.0%} significant against AR(1) red noise; greyed "
-                        "out: the cone of influence, where the ends of the line distort the "
-                        "power.",
+                        "out: the cone of influence, where the ends of the line (or of a "
+                        "stretch the campaign did not measure, light grey) distort the power.",
                     )
                 )
     return sec

@@ -16,7 +16,7 @@ matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from matplotlib.colors import LogNorm  # noqa: E402
+from matplotlib.colors import ListedColormap, LogNorm  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from cwa.analyze import SeriesFindings  # noqa: E402
@@ -27,6 +27,8 @@ MAX_POINTS = 3000
 MAX_IMAGE_COLUMNS = 800
 KIND_LABEL = {"avg": "average thickness", "min": "minimum thickness"}
 ACTION_COLOUR = {"replace_now": "#c0392b", "plan": "#e67e22", "monitor": "#7f8c8d"}
+#: Scalogram positions a campaign did not measure.
+NOT_MEASURED_COLOUR = "#dddddd"
 
 
 def subplots(nrows: int = 1, ncols: int = 1, **kwargs):
@@ -262,6 +264,11 @@ def spectra(f: SeriesFindings) -> plt.Figure:
     return fig
 
 
+def _any_missing(items) -> bool:
+    # the grid's ends that a campaign's offset leaves bare are a few bins: not worth a word
+    return any((~np.isfinite(s.coi_frequency_per_m)).mean() > 0.01 for _, s in items)
+
+
 def scalograms(f: SeriesFindings, kind: str) -> plt.Figure:
     """Wavelet power per campaign (seed Fig. 5): the cone of influence greyed out and the
     95 % significance contour against the AR(1) background in white."""
@@ -301,6 +308,18 @@ def scalograms(f: SeriesFindings, kind: str) -> plt.Figure:
             alpha=0.55,
             interpolation="nearest",
         )
+        # Where the campaign has no bins the power is not low but unknown: a flat light
+        # grey, not the colour of no wear (a campaign of part of the line, a long gap).
+        missing = ~np.isfinite(s.coi_frequency_per_m[::step])
+        if missing.any():
+            ax.imshow(
+                np.where(missing[None, :], 1.0, np.nan),
+                origin="lower",
+                aspect="auto",
+                extent=extent,
+                cmap=ListedColormap([NOT_MEASURED_COLOUR]),
+                interpolation="nearest",
+            )
         ticks = np.arange(np.ceil(logf[0]), np.floor(logf[-1]) + 1)
         ax.set_yticks(ticks, [f"{10**t:g}" for t in ticks])
         ax.set_ylabel("frequency [1/m]", fontsize=8)
@@ -325,7 +344,8 @@ def scalograms(f: SeriesFindings, kind: str) -> plt.Figure:
         series_title(
             f,
             f"Morlet scalogram of the {KIND_LABEL[kind]} "
-            "(white: 95 % significant; grey: cone of influence)",
+            "(white: 95 % significant; grey: cone of influence"
+            + (";\nlight grey: not measured)" if _any_missing(items) else ")"),
         ),
         fontsize=9,
     )
