@@ -6,7 +6,7 @@ from test_resampling_error import binned_pair
 
 from cwa.analysis.alignment import align_series
 from cwa.compare.noise_floor import yearly_loss_noise_floor
-from cwa.compare.scores import block_means, loss_scores, yearly_loss_mm
+from cwa.compare.scores import block_means, loss_coverage_notes, loss_scores, yearly_loss_mm
 from cwa.errors import InputError
 from cwa.example_data import make_example_survey
 
@@ -324,3 +324,30 @@ def test_a_campaign_offset_uncertainty_given_by_year_changes_only_the_pairs_of_t
     assert exact.pair_mm == pytest.approx(yearly_loss_noise_floor(series, 0.1, 0.0).pair_mm)
     with pytest.raises(InputError, match="2022"):
         yearly_loss_noise_floor(series, shift_uncertainty_m={2022: -0.1})
+
+
+def _series_of(df):
+    pos, avg, mn = {}, {}, {}
+    for y, g in df.groupby("year"):
+        pos[int(y)] = g["position_m"].to_numpy(float)
+        avg[int(y)] = g["avg_thickness_mm"].to_numpy(float)
+        mn[int(y)] = g["min_thickness_mm"].to_numpy(float)
+    return align_series(pos, avg, mn)
+
+
+def test_a_loss_of_part_of_the_line_is_named_with_its_stretch():
+    # 2024 measured 300-600 m only: the held-out loss 2023->2024 is of that stretch. With
+    # 2022 cut instead, both losses it enters are named, for the calibration. The
+    # campaigns' offsets alone (up to 3 m apart) name none.
+    df, _ = make_example_survey(seed=2)
+    whole = _series_of(df)
+    assert loss_coverage_notes(whole, yearly_loss_mm(whole)) == []
+    late = _series_of(df[(df["year"] < 2024) | (df["position_m"] >= 300.0)])
+    (note,) = loss_coverage_notes(late, yearly_loss_mm(late))
+    assert note.startswith("the 2023→2024 loss is measured on 30") and "held-out" in note
+    middle = _series_of(df[(df["year"] != 2022) | (df["position_m"] < 250.0)])
+    notes = loss_coverage_notes(middle, yearly_loss_mm(middle))
+    assert [n.split(" loss")[0] for n in notes] == ["the 2021→2022", "the 2022→2023"]
+    for n in notes:
+        end_m = float(n.split(" m only")[0].split(" to ")[-1])
+        assert "calibration" in n and 248.0 < end_m < 253.0  # 2022 moved by +0.8 m

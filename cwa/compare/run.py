@@ -77,7 +77,7 @@ from cwa.compare.residuals import (
     ResidualSpectrum,
     examine_residual,
 )
-from cwa.compare.scores import block_means, yearly_loss_mm
+from cwa.compare.scores import block_means, loss_coverage_notes, yearly_loss_mm
 from cwa.compare.search import search_effects
 from cwa.compare.simulations import (
     CompareCase,
@@ -292,6 +292,7 @@ def compare_survey(
     wire = wire_type(case.catenary.wire_type)
     nominal = wire.nominal_diameter_mm
     measured = yearly_loss_mm(series)
+    notes += loss_coverage_notes(series, measured)
     given = [int(y) for y in series.given_years]
     given_sigma_m = (
         SHIFT_UNCERTAINTY_BINS * float(series.sampling_interval_m)

@@ -107,6 +107,44 @@ def yearly_loss_mm(series: AlignedSeries) -> np.ndarray:
     return thickness[:-1] - thickness[1:]
 
 
+def loss_coverage_notes(series: AlignedSeries, measured_mm: np.ndarray) -> list[str]:
+    """Notes naming the yearly losses measured on a shorter stretch than the others.
+
+    A loss exists where both campaigns of its pair measured; a campaign of part of the
+    line leaves its pairs with part of it. Their calibration weighs that part alone,
+    and where it is the held-out pair, its scores, residual and failures are of that
+    stretch. The campaigns' offsets move the ends of every pair by up to their spread;
+    a pair counts as shorter beyond that spread and two bins.
+    """
+    position = np.asarray(series.position_m, dtype=float)
+    dx = float(series.sampling_interval_m)
+    extents = []
+    for row in np.asarray(measured_mm, dtype=float):
+        ok = np.flatnonzero(np.isfinite(row))
+        extents.append((position[ok[0]], position[ok[-1]]) if ok.size else None)
+    spans = [e for e in extents if e is not None]
+    if len(spans) < 2:
+        return []
+    lo, hi = min(a for a, _ in spans), max(b for _, b in spans)
+    spread_m = max(series.shift_m.values()) - min(series.shift_m.values())
+    years = [int(y) for y in series.years]
+    notes = []
+    for k, extent in enumerate(extents):
+        if extent is None or extent[1] - extent[0] >= (hi - lo) - spread_m - 2.0 * dx:
+            continue
+        use = (
+            "it is the held-out pair, so its scores, residual and failures are of that stretch"
+            if k == len(extents) - 1
+            else "the calibration weighs that stretch alone for it"
+        )
+        notes.append(
+            f"the {years[k]}→{years[k + 1]} loss is measured on {extent[0]:.1f} to "
+            f"{extent[1]:.1f} m only, where both campaigns measured (the losses cover "
+            f"{lo:.1f} to {hi:.1f} m): {use}"
+        )
+    return notes
+
+
 def block_means(values, n_bins: int) -> np.ndarray:
     """Mean of every block of ``n_bins`` consecutive bins over its finite bins.
 
