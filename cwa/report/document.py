@@ -128,3 +128,23 @@ class ReportInput:
     years_in_survey: tuple[int, ...]
     created_utc: str
     model_request: dict | None = None
+
+
+def series_slug(f: SeriesFindings) -> str:
+    """A series' name fit for element ids and file names."""
+    text = f.section if f.wire == "1" else f"{f.section}-wire{f.wire}"
+    return "".join(c if c.isalnum() or c in "-." else "_" for c in text)
+
+
+def figure_cap_note(findings, with_figures) -> list[Paragraph]:
+    """Where figures are drawn for some series only: which, and where the others are."""
+    if len(with_figures) == len(findings):
+        return []
+    shown = ", ".join(series_name(f) for f in with_figures)
+    return [
+        Paragraph(
+            f"Figures and detailed tables are given for the {len(with_figures)} of "
+            f"{len(findings)} sections with the most urgent work ({shown or 'none'}); the "
+            "others appear in the overview tables (--figures N changes the number)."
+        )
+    ]
