@@ -26,6 +26,7 @@ from cwa.analysis.placement import (
     ORIGIN_MATCH,
 )
 from cwa.analysis.statistics import box_statistics, trend, yearly_statistics
+from cwa.analyze import AnalysisSettings, analyze_series
 from cwa.errors import InputError
 from cwa.example_data import make_example_survey
 
@@ -564,3 +565,26 @@ def test_a_campaign_without_the_kind_leaves_the_trend_to_the_others():
     t = trend(series, "avg")
     assert t.mean_loss.n_years == 3 and t.n_common_bins > 1000
     assert t.mean_loss.rate_mm_per_year == pytest.approx(truth.mean_loss_rate_mm_per_year, abs=0.01)
+
+
+def test_a_reference_campaign_of_part_of_the_line_keeps_the_others_rest():
+    # The first campaign, the reference, measured 0-300 m only. The others are aligned
+    # on that stretch, but what they measured beyond it stays on the grid: the grid had
+    # been cut to the reference's stretch and the search, and with it the
+    # irregularities of 300-600 m, two of them to plan on the bundled example.
+    df, _ = make_example_survey()
+    part = df[(df["year"] > 2021) | (df["position_m"] < 300.0)]
+    whole_series = align_survey(_tidy(df))[0]
+    series = align_survey(_tidy(part))[0]
+    assert series.position_m[-1] > 598.0
+    # all but the example's dropouts (0.4 %), short of the end the offsets leave bare
+    beyond_reference = (series.position_m > 310.0) & (series.position_m < 595.0)
+    assert np.isfinite(series.avg_thickness_mm[1:, beyond_reference]).mean() > 0.99
+    for y in (2022, 2023, 2024):  # placed as on the whole survey, from the first half
+        assert series.shift_m[y] == pytest.approx(whole_series.shift_m[y], abs=0.05)
+    settings = AnalysisSettings()
+    on_part = analyze_series(series, ["avg", "min"], settings).irregularities
+    on_whole = analyze_series(whole_series, ["avg", "min"], settings).irregularities
+    beyond = sorted(round(i.position_m) for i in on_part if i.position_m > 305.0)
+    assert beyond == sorted(round(i.position_m) for i in on_whole if i.position_m > 305.0)
+    assert len(beyond) >= 2

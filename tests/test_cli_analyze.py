@@ -170,7 +170,8 @@ def test_a_spot_the_latest_campaign_left_out_is_named_with_the_year_measured(tmp
     assert "in 2023, not measured in 2024" in spot
     # and the lowest value's trend names the stretch it is taken on
     (rates,) = [line for line in lines if "mean loss" in line]
-    lo_m, hi_m = map(float, re.search(r"lowest value on ([\d.]+) to ([\d.]+) m", rates).groups())
+    stretch = re.search(r"on ([\d.]+) to ([\d.]+) m, the stretch every campaign", rates)
+    lo_m, hi_m = map(float, stretch.groups())
     assert 98.0 < lo_m < 102.0 and hi_m > 597.0
     irregularities = json.loads((out / "findings.json").read_text())["sections"][0][
         "irregularities"

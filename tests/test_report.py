@@ -441,3 +441,29 @@ def test_a_scalogram_shows_where_a_campaign_did_not_measure(tmp_path):
             elif patches:
                 assert not shown[(x > 2.0) & (x < 598.0)].any()
         fig.clear()
+
+
+def test_a_first_campaign_of_part_of_the_line_leaves_the_rest_in_the_report(tmp_path):
+    # The first campaign, the reference, measured 0-300 m only: the irregularities the
+    # later campaigns found on 300-600 m are in the action table (the grid had been cut
+    # to the reference's stretch), and the loss rates say which stretch they are of.
+    survey, _ = make_example_survey()  # 600 m, two irregularities to plan beyond 300 m
+    whole_csv, path = tmp_path / "whole.csv", tmp_path / "first.csv"
+    survey.to_csv(whole_csv, index=False)
+    survey[(survey["year"] > 2021) | (survey["position_m"] < 300.0)].to_csv(path, index=False)
+    out, whole = tmp_path / "r", tmp_path / "w"
+    for csv, folder in ((path, out), (whole_csv, whole)):
+        argv = ["report", str(csv), *GEOMETRY, "--figures", "0", "--out", str(folder), "--quiet"]
+        assert main(argv) == 0
+
+    def action_positions(folder):
+        html = _report_text(folder)
+        actions = html[html.index('<section id="actions"') : html.index('<section id="condition"')]
+        row = r'data-action="(?:replace_now|plan)"[^>]*data-position-m="([\d.]+)"'
+        found = re.findall(row, actions)
+        return sorted(float(x) for x in found)
+
+    beyond = [x for x in action_positions(out) if x > 300.0]
+    assert beyond and beyond == [x for x in action_positions(whole) if x > 300.0]
+    assert "The loss rates are taken on 1." in _report_text(out)
+    assert "loss rates are taken on" not in _report_text(whole)

@@ -284,11 +284,20 @@ def align_series(
     flat = [ref_year] if is_flat(ref_profile, dx) else []
     flat += [y for y, p in placed.items() if p.flat]
 
-    lo = min(positions_by_year[y].min() + shift[y] for y in shift)
-    hi = max(positions_by_year[y].max() + shift[y] for y in shift)
-    grid = _grid(
-        max(lo, ref_pos.min() - max_shift_m), min(hi, ref_pos.max() + max_shift_m), phase, dx
-    )
+    # The grid is the reference's stretch with the offsets searched either side, as far as
+    # the campaigns reach; and beyond it where a campaign placed with trust measured more
+    # of the line (a reference campaign of part of it had cut the others' rest off, and
+    # their irregularities with it). One named misplaced (a far, mirrored or other-origin
+    # match, not moved; a given offset its texture contradicts) does not stretch it, nor
+    # does an estimate refined a fraction of a bin past the search.
+    lo = max(min(positions_by_year[y].min() + shift[y] for y in shift), ref_pos.min() - max_shift_m)
+    hi = min(max(positions_by_year[y].max() + shift[y] for y in shift), ref_pos.max() + max_shift_m)
+    for y, p in placed.items():
+        if (p.far, p.mirror, p.origin, p.mismatch) == (None,) * 4:
+            moved = shift[y] if y in known else min(max(shift[y], -max_shift_m), max_shift_m)
+            lo = min(lo, positions_by_year[y].min() + moved)
+            hi = max(hi, positions_by_year[y].max() + moved)
+    grid = _grid(lo, hi, phase, dx)
     avg = np.full((years.size, grid.size), np.nan)
     mn = np.full((years.size, grid.size), np.nan)
     for i, y in enumerate(years):

@@ -258,11 +258,12 @@ def _summary(findings, out_dir: Path, seconds: float) -> None:
         if rate == rate:
             on = ""
             if t.lowest_stretch_m is not None:
-                # a campaign of part of the line: the lowest values are of what all share
-                on = f" on {t.lowest_stretch_m[0]:.1f} to {t.lowest_stretch_m[1]:.1f} m"
+                # a campaign of part of the line: both rates are of what all measured
+                lo_m, hi_m = t.lowest_stretch_m
+                on = f", on {lo_m:.1f} to {hi_m:.1f} m, the stretch every campaign measured"
             print(
-                f"  {_where(f)}mean loss {rate:.3f} mm/year; lowest value{on} falls "
-                f"{t.lowest_value_loss.rate_mm_per_year:.3f} mm/year ({t.kind})"
+                f"  {_where(f)}mean loss {rate:.3f} mm/year; lowest value falls "
+                f"{t.lowest_value_loss.rate_mm_per_year:.3f} mm/year ({t.kind}){on}"
             )
     for f, i in urgent[:15]:
         if i.action == "replace_now":

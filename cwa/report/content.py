@@ -44,7 +44,8 @@ from cwa.report.why_section import why_section
 
 def _part_of_the_line_notes(findings) -> list[Paragraph]:
     """Where a series' latest campaign measured less than its campaigns cover: its
-    "now" is of that stretch."""
+    "now" is of that stretch; where an earlier one did: the loss rates are of the stretch
+    every campaign measured."""
     out = []
     for f in series_order(findings):
         series = f.aligned
@@ -56,9 +57,22 @@ def _part_of_the_line_notes(findings) -> list[Paragraph]:
         lo, hi = min(a for a, _ in spans), max(b for _, b in spans)
         # campaigns of one stretch at different offsets cover it shifted by them
         spread_m = max(series.shift_m.values()) - min(series.shift_m.values())
-        if latest[1] - latest[0] >= (hi - lo) - spread_m - 2.0 * series.sampling_interval_m:
-            continue
         where = f"Section {series_name(f)}: the" if len(findings) > 1 else "The"
+        if latest[1] - latest[0] >= (hi - lo) - spread_m - 2.0 * series.sampling_interval_m:
+            # the latest campaign measured it all; an earlier one may not have
+            stretches = {t.lowest_stretch_m for t in f.trends.values()} - {None}
+            if stretches:
+                a = min(s for s, _ in stretches)
+                b = max(e for _, e in stretches)
+                out.append(
+                    Paragraph(
+                        f"{where} loss rates are taken on {fmt_fixed(a, 1)} to "
+                        f"{fmt_fixed(b, 1)} m, the stretch every campaign measured, of the "
+                        f"{fmt_fixed(lo, 1)} to {fmt_fixed(hi, 1)} m the campaigns cover; "
+                        "the thickness now is the latest campaign's, over all of it."
+                    )
+                )
+            continue
         out.append(
             Paragraph(
                 f"{where} {int(series.years[-1])} campaign measured "
