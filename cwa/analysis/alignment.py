@@ -52,7 +52,8 @@ class AlignedSeries:
     ----------
     section, wire : str
     position_m : ndarray, shape (n_bins,)
-        Bin centres of the common (reference-year) grid [m].
+        Bin centres of the common grid [m]: the reference year's bins, continued over
+        what the other campaigns measured beyond them.
     years : ndarray of int, shape (n_years,)
     epoch_years : ndarray of float, shape (n_years,)
         Decimal campaign dates [year] (equal to ``years`` when only years are given).
