@@ -206,6 +206,17 @@ def _checked_given(
     return known
 
 
+def one_stretch(extents_m, series: AlignedSeries) -> bool:
+    """Whether stretches (first, last position [m]) are one stretch of the line as the
+    campaigns' offsets place it: their starts, and their ends, lie within the spread of
+    the offsets and two bins of each other. A campaign, a spectrum or a yearly loss of
+    part of the line is not one stretch with the whole."""
+    spread_m = max(series.shift_m.values()) - min(series.shift_m.values())
+    allowed_m = spread_m + 2.0 * series.sampling_interval_m + 1e-9
+    starts, ends = [a for a, _ in extents_m], [b for _, b in extents_m]
+    return max(starts) - min(starts) <= allowed_m and max(ends) - min(ends) <= allowed_m
+
+
 def align_series(
     positions_by_year: dict[int, np.ndarray],
     avg_by_year: dict[int, np.ndarray],

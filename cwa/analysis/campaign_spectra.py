@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cwa.analysis.alignment import AlignedSeries
+from cwa.analysis.alignment import AlignedSeries, one_stretch
 from cwa.analysis.gaps import bridge_gaps
 from cwa.analysis.spectrum import (
     ARSpectrum,
@@ -113,12 +113,9 @@ def growth_spectra(
     own = [s for s in spectra if s.kind == kind]
     if len(own) < 2:
         return None, None
-    dx = series.sampling_interval_m
-    starts, ends = [s.start_m for s in own], [s.end_m for s in own]
-    spread_m = max(series.shift_m.values()) - min(series.shift_m.values())
-    if max(max(starts) - min(starts), max(ends) - min(ends)) <= spread_m + 2.0 * dx + 1e-9:
+    if one_stretch([(s.start_m, s.end_m) for s in own], series):
         return None, None
-    lo, hi = max(starts), min(ends)
+    lo, hi = max(s.start_m for s in own), min(s.end_m for s in own)
     inside = (series.position_m >= lo - 1e-9) & (series.position_m <= hi + 1e-9)
     if inside.sum() < MIN_SPECTRAL_SAMPLES:
         return None, (

@@ -18,7 +18,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from cwa.analysis.alignment import AlignedSeries
+from cwa.analysis.alignment import AlignedSeries, one_stretch
 from cwa.analysis.irregularities import ROUNDING_NOISE_MM
 from cwa.analysis.trends import RateFit, loss_rate
 
@@ -166,22 +166,17 @@ def yearly_statistics(series: AlignedSeries, kinds=("avg", "min")) -> list[BoxSt
     return out
 
 
-def _shared_stretch_m(
-    reported, sampling_interval_m: float, offset_spread_m: float
-) -> tuple[tuple[float, float], bool]:
+def _shared_stretch_m(reported, series: AlignedSeries) -> tuple[tuple[float, float], bool]:
     """The stretch [m] every campaign with values measured: from the latest of their
     first bins to the earliest of their last (bin edges), the whole line where they
-    share none; and whether some campaign measured well beyond it (more than two bins
-    beyond ``offset_spread_m``, by which the campaigns' offsets move their ends)."""
+    share none; and whether some campaign measured more than it
+    (:func:`cwa.analysis.alignment.one_stretch`)."""
     spans = [(p[ok].min(), p[ok].max()) for p, v in reported if (ok := np.isfinite(v)).any()]
-    half = 0.5 * sampling_interval_m
+    half = 0.5 * series.sampling_interval_m
     if spans:
         lo, hi = max(a for a, _ in spans) - half, min(b for _, b in spans) + half
         if lo <= hi:
-            starts, ends = [a for a, _ in spans], [b for _, b in spans]
-            beyond_m = max(max(starts) - min(starts), max(ends) - min(ends))
-            partial = beyond_m > offset_spread_m + 2.0 * sampling_interval_m
-            return (float(lo), float(hi)), partial
+            return (float(lo), float(hi)), not one_stretch(spans, series)
     return (-np.inf, np.inf), False
 
 
@@ -204,8 +199,7 @@ def trend(series: AlignedSeries, kind: str) -> Trend:
     # its own lowest value, not the line's (with the 8.3 mm spot left out of the latest,
     # the lowest value of the example survey "fell" by -0.09 mm/year).
     reported = [_reported(series, int(y), kind) for y in series.years]
-    spread_m = max(series.shift_m.values()) - min(series.shift_m.values())
-    (lo, hi), partial = _shared_stretch_m(reported, series.sampling_interval_m, spread_m)
+    (lo, hi), partial = _shared_stretch_m(reported, series)
     lows = np.full(len(reported), np.nan)
     for k, (pos, values) in enumerate(reported):
         there = values[(pos >= lo) & (pos <= hi)]

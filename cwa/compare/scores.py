@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cwa.analysis.alignment import AlignedSeries
+from cwa.analysis.alignment import AlignedSeries, one_stretch
 from cwa.errors import InputError
 
 
@@ -113,11 +113,10 @@ def loss_coverage_notes(series: AlignedSeries, measured_mm: np.ndarray) -> list[
     A loss exists where both campaigns of its pair measured; a campaign of part of the
     line leaves its pairs with part of it. Their calibration weighs that part alone,
     and where it is the held-out pair, its scores, residual and failures are of that
-    stretch. The campaigns' offsets move the ends of every pair by up to their spread;
-    a pair counts as shorter beyond that spread and two bins.
+    stretch. A pair counts as shorter where it is not one stretch with all the losses
+    (:func:`cwa.analysis.alignment.one_stretch`: the offsets move every pair's ends).
     """
     position = np.asarray(series.position_m, dtype=float)
-    dx = float(series.sampling_interval_m)
     extents = []
     for row in np.asarray(measured_mm, dtype=float):
         ok = np.flatnonzero(np.isfinite(row))
@@ -126,11 +125,10 @@ def loss_coverage_notes(series: AlignedSeries, measured_mm: np.ndarray) -> list[
     if len(spans) < 2:
         return []
     lo, hi = min(a for a, _ in spans), max(b for _, b in spans)
-    spread_m = max(series.shift_m.values()) - min(series.shift_m.values())
     years = [int(y) for y in series.years]
     notes = []
     for k, extent in enumerate(extents):
-        if extent is None or extent[1] - extent[0] >= (hi - lo) - spread_m - 2.0 * dx:
+        if extent is None or one_stretch([extent, (lo, hi)], series):
             continue
         use = (
             "it is the held-out pair, so its scores, residual and failures are of that stretch"

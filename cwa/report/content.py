@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import matplotlib
 
-from cwa.analysis.alignment import measured_extent_m
+from cwa.analysis.alignment import measured_extent_m, one_stretch
 from cwa.analysis.irregularities import urgency_key
 from cwa.analyze import AnalysisSettings, SeriesFindings
 from cwa.report import figures as fig_mod
@@ -55,10 +55,8 @@ def _part_of_the_line_notes(findings) -> list[Paragraph]:
         if latest is None or not spans:
             continue
         lo, hi = min(a for a, _ in spans), max(b for _, b in spans)
-        # campaigns of one stretch at different offsets cover it shifted by them
-        spread_m = max(series.shift_m.values()) - min(series.shift_m.values())
         where = f"Section {series_name(f)}: the" if len(findings) > 1 else "The"
-        if latest[1] - latest[0] >= (hi - lo) - spread_m - 2.0 * series.sampling_interval_m:
+        if one_stretch([latest, (lo, hi)], series):
             # the latest campaign measured it all; an earlier one may not have
             stretches = {t.lowest_stretch_m for t in f.trends.values()} - {None}
             if stretches:
